@@ -1,0 +1,112 @@
+"""Exceptions of the :mod:`ltlsyn` package.
+
+Every error :mod:`ltlsyn` raises on bad input derives from
+:class:`LtlsynError` and, where it fits, from a builtin.  Errors of the
+:mod:`abstraction` package are kept as they are (they derive from
+:class:`abstraction.exceptions.AbstractionError`); :data:`USER_ERRORS` holds
+both bases, which is what the CLI catches.  Spot's own exceptions never
+escape: the Spot adapter converts them to the classes below.
+"""
+
+from __future__ import annotations
+
+from abstraction.exceptions import AbstractionError
+
+__all__ = [
+    "LtlsynError",
+    "FormulaError",
+    "FormulaSyntaxError",
+    "UnsupportedOperatorError",
+    "UnknownAtomError",
+    "FormulaTooLargeError",
+    "AutomatonError",
+    "ModelError",
+    "ExpressionError",
+    "SimulationError",
+    "ZenoError",
+    "ResourceLimitError",
+    "OutputError",
+    "USER_ERRORS",
+]
+
+
+class LtlsynError(Exception):
+    """Base class of every error raised by :mod:`ltlsyn`."""
+
+
+class FormulaError(LtlsynError, ValueError):
+    """A formula cannot be used: see the subclasses."""
+
+
+class FormulaSyntaxError(FormulaError):
+    """The formula text does not parse.
+
+    Attributes
+    ----------
+    text : str
+        The formula text as given.
+    position : int or None
+        0-based character offset of the first offending character, when known.
+    """
+
+    def __init__(self, message: str, *, text: str = "", position: int | None = None):
+        super().__init__(message)
+        self.text = text
+        self.position = position
+
+
+class UnsupportedOperatorError(FormulaError):
+    """The formula uses an operator ltlsyn rejects (``X``, PSL/SERE operators)."""
+
+
+class UnknownAtomError(FormulaError):
+    """An atomic proposition names no region of the problem."""
+
+
+class FormulaTooLargeError(FormulaError):
+    """The formula exceeds the size limit that keeps translation fast."""
+
+
+class AutomatonError(LtlsynError, ValueError):
+    """An automaton is malformed or could not be produced."""
+
+
+class ModelError(LtlsynError, ValueError):
+    """A model file (or the equivalent Python data) is malformed.
+
+    Attributes
+    ----------
+    file : str or None
+        The model file, when the model came from one.
+    key : str or None
+        Dotted key of the offending entry, e.g. ``"regions.r1.ball.radius"``.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None):
+        super().__init__(message)
+        self.file = file
+        self.key = key
+
+
+class ExpressionError(ModelError):
+    """An expression in a model file is outside the allowed grammar."""
+
+
+class SimulationError(LtlsynError, RuntimeError):
+    """A simulation could not go on (integrator failure, non-finite state)."""
+
+
+class ZenoError(SimulationError):
+    """Inter-event times fell below the configured floor."""
+
+
+class ResourceLimitError(LtlsynError, RuntimeError):
+    """A size or time limit was reached; the message names the parameter to change."""
+
+
+class OutputError(LtlsynError, OSError):
+    """The output directory cannot be written as asked."""
+
+
+#: Every base class of errors that mean "bad input" to a user of ltlsyn.
+USER_ERRORS: tuple[type[Exception], ...] = (LtlsynError, AbstractionError)

@@ -1,0 +1,17 @@
+"""Shared test configuration: hypothesis profiles and tiny shared fixtures."""
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+# "ci" is the default: enough examples that the property tests mean something,
+# no deadline (the CI machine is shared and noisy; speed lives in benchmarks/).
+settings.register_profile(
+    "ci",
+    max_examples=300,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    derandomize=False,
+)
+settings.register_profile("dev", max_examples=40, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
