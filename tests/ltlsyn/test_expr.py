@@ -17,10 +17,16 @@ CASES = [
     ("-x1**2", lambda t, x1, x2: -(x1**2)),
     ("x1^3 - x2/4", lambda t, x1, x2: x1**3 - x2 / 4),
     ("exp(-t)*cos(x2)", lambda t, x1, x2: math.exp(-t) * math.cos(x2)),
-    ("atan2(x2, x1) + sqrt(abs(x1)+1)", lambda t, x1, x2: math.atan2(x2, x1) + math.sqrt(abs(x1) + 1)),
+    (
+        "atan2(x2, x1) + sqrt(abs(x1)+1)",
+        lambda t, x1, x2: math.atan2(x2, x1) + math.sqrt(abs(x1) + 1),
+    ),
     ("max(x1, x2) - min(x1, 0.5)", lambda t, x1, x2: max(x1, x2) - min(x1, 0.5)),
     ("1.5e-1 * pi - e", lambda t, x1, x2: 0.15 * math.pi - math.e),
-    ("tanh(x1) + cosh(x2) - sinh(t)", lambda t, x1, x2: math.tanh(x1) + math.cosh(x2) - math.sinh(t)),
+    (
+        "tanh(x1) + cosh(x2) - sinh(t)",
+        lambda t, x1, x2: math.tanh(x1) + math.cosh(x2) - math.sinh(t),
+    ),
     ("((x1))", lambda t, x1, x2: x1),
     ("- - x2", lambda t, x1, x2: x2),
 ]
@@ -153,7 +159,9 @@ def test_non_string_values_are_rejected(value):
 
 
 def test_numbers_are_accepted_as_constants():
-    assert compile_vector([parse_expression(3, n_states=1)], n_states=1)(0, np.zeros(1)).tolist() == [3.0]
+    assert compile_vector([parse_expression(3, n_states=1)], n_states=1)(
+        0, np.zeros(1)
+    ).tolist() == [3.0]
 
 
 @given(st.text(alphabet="x12t+-*/^() .,sincoexpqrt0123456789e_", max_size=40))
