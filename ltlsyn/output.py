@@ -98,7 +98,8 @@ class OutputDir:
             return list(files)
         except (OSError, ValueError, KeyError, TypeError):
             raise OutputError(
-                f"--out {self.path}: its {MANIFEST} is unreadable; remove it or pick another directory"
+                f"--out {self.path}: its {MANIFEST} is unreadable; "
+                "remove it or pick another directory"
             ) from None
 
     def _check_name(self, name: str) -> Path:
