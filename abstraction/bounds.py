@@ -226,9 +226,7 @@ def box_sample_points(lo: np.ndarray, hi: np.ndarray, *, budget: int = 4096) -> 
     return grid  # the grid includes the vertices: linspace keeps both ends
 
 
-def sup_spectral_norm(
-    jacobians: Callable[[np.ndarray], Any], points: np.ndarray
-) -> np.ndarray:
+def sup_spectral_norm(jacobians: Callable[[np.ndarray], Any], points: np.ndarray) -> np.ndarray:
     """Max over ``points`` of the spectral norm of each matrix ``jacobians(p)`` returns.
 
     ``jacobians(p)`` returns a stack of shape ``(count, a, b)``; the result has
