@@ -24,6 +24,9 @@ __all__ = [
     "ExpressionError",
     "SimulationError",
     "ZenoError",
+    "MissedEventError",
+    "TriggerError",
+    "StabilityError",
     "ResourceLimitError",
     "OutputError",
     "USER_ERRORS",
@@ -98,6 +101,18 @@ class SimulationError(LtlsynError, RuntimeError):
 
 class ZenoError(SimulationError):
     """Inter-event times fell below the configured floor."""
+
+
+class MissedEventError(SimulationError):
+    """An event was found on the re-check grid but could not be located exactly."""
+
+
+class TriggerError(LtlsynError, ValueError):
+    """A trigger, delay model or Lyapunov constant is malformed (wrong value or shape)."""
+
+
+class StabilityError(TriggerError):
+    """The error dynamics are not exponentially stable (Assumption "AS:exp" fails)."""
 
 
 class ResourceLimitError(LtlsynError, RuntimeError):

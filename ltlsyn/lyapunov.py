@@ -1,0 +1,426 @@
+"""The constants c1 … c4 of the error system's quadratic Lyapunov function.
+
+Section IV of the paper (Assumption "AS:exp" and the converse Lyapunov theorem)
+gives a quadratic Lyapunov function ``V(t, e)`` of the error system
+``ė = A(t) e + f̃ e`` with
+
+* ``c1 ‖e‖² ≤ V ≤ c2 ‖e‖²``,
+* ``∂V/∂t + ∂V/∂e (A + f̃) e ≤ −c3 ‖e‖²``,
+* ``‖∂V/∂e‖ ≤ c4 ‖e‖``.
+
+Proposition "pr:e" then bounds ``‖e(t)‖ ≤ c4/(2 c1) ∫ exp(−(t−s) c3/(2 c2)) ‖δ(s)‖ ds
+≤ (c2 c4)/(c1 c3) · sup ‖δ‖``, so ``sup ‖δ‖ ≤ ε1 = (c1 c3)/(c2 c4) · ε`` keeps the
+tube ``sup ‖e‖ ≤ ε``.  :class:`LyapunovConstants` holds the four numbers and says
+where they came from:
+
+``"user"``
+    given by the user (:class:`LyapunovConstants` directly);
+``"unit"``
+    the paper's choice in Example 1, ``c1 = c2 = c3 = c4 = 1`` so ``ε1 = ε``
+    (:func:`unit_constants`): an explicit choice, not a proof;
+``"lyapunov"``
+    linear error dynamics ``ė = A e``: ``P`` solves ``AᵀP + PA = −Q``, and
+    ``c1 = λmin(P)``, ``c2 = λmax(P)``, ``c3 = λmin(Q)``, ``c4 = 2 λmax(P)``
+    (:func:`lyapunov_constants`): exact for linear error dynamics;
+``"estimate"``
+    nonlinear dynamics: a common ``P`` checked against the closed-loop Jacobian
+    sampled along the reference trajectory (:func:`estimate_constants`).  This is an
+    **estimate**: it holds for the linearisation at the sampled points only (the
+    remainder ``f̃`` and the points between samples are not covered).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.linalg import solve_continuous_lyapunov
+
+from ltlsyn.exceptions import SimulationError, StabilityError, TriggerError
+
+__all__ = [
+    "LyapunovConstants",
+    "unit_constants",
+    "lyapunov_constants",
+    "closed_loop_jacobian",
+    "estimate_constants",
+]
+
+_SOURCES = ("user", "unit", "lyapunov", "estimate")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class LyapunovConstants:
+    """The constants ``c1 … c4`` of Proposition "pr:e", with their provenance.
+
+    Parameters
+    ----------
+    c1, c2, c3, c4 : float
+        Positive constants with ``c1 ≤ c2``.
+    source : {"user", "unit", "lyapunov", "estimate"}
+        Where they came from (see the module docstring).
+    estimated : bool
+        True when the constants are not proven for the error system (``"estimate"``
+        and ``"unit"`` are always estimated; user constants are taken as given).
+    note : str
+        A sentence on how they were obtained and what they cover.
+    P, Q : ndarray or None
+        The Lyapunov matrix and the decay matrix, when computed.
+
+    Examples
+    --------
+    >>> c = LyapunovConstants(c1=1.0, c2=2.0, c3=1.0, c4=4.0)
+    >>> c.ratio, c.threshold(0.1)
+    (0.125, 0.0125)
+    """
+
+    c1: float
+    c2: float
+    c3: float
+    c4: float
+    source: str = "user"
+    estimated: bool = False
+    note: str = ""
+    P: np.ndarray | None = None
+    Q: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("c1", "c2", "c3", "c4"):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise TriggerError(
+                    f"LyapunovConstants: {name} = {value!r} is not a number; give a float > 0"
+                ) from None
+            if not np.isfinite(value) or value <= 0.0:
+                raise TriggerError(
+                    f"LyapunovConstants: {name} = {value} must be finite and > 0 "
+                    "(Proposition 'pr:e' divides by c1, c2, c3)"
+                )
+            object.__setattr__(self, name, value)
+        if self.c1 > self.c2 * (1.0 + 1e-12):
+            raise TriggerError(
+                f"LyapunovConstants: c1 = {self.c1} exceeds c2 = {self.c2}; "
+                "c1‖e‖² ≤ V ≤ c2‖e‖² needs c1 ≤ c2"
+            )
+        if self.source not in _SOURCES:
+            raise TriggerError(
+                f"LyapunovConstants: source {self.source!r} is not one of {_SOURCES}"
+            )
+        for name in ("P", "Q"):
+            mat = getattr(self, name)
+            if mat is not None:
+                arr = np.array(mat, dtype=float)
+                arr.flags.writeable = False
+                object.__setattr__(self, name, arr)
+
+    @property
+    def ratio(self) -> float:
+        """``(c1 c3)/(c2 c4)``: the factor with ``ε1 = ratio · ε``."""
+        return self.c1 * self.c3 / (self.c2 * self.c4)
+
+    @property
+    def gain(self) -> float:
+        """``(c2 c4)/(c1 c3)``: ``sup ‖e‖ ≤ gain · sup ‖δ‖`` (Proposition "pr:e")."""
+        return 1.0 / self.ratio
+
+    def threshold(self, eps: float) -> float:
+        """The δ-threshold ``ε1 = (c1 c3)/(c2 c4) · ε`` of eq. (E:event).
+
+        Raises
+        ------
+        TriggerError
+            When ``eps`` is not a positive number.
+        """
+        eps = _positive(eps, "eps", "LyapunovConstants.threshold")
+        return self.ratio * eps
+
+
+def _positive(value: Any, name: str, where: str) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise TriggerError(
+            f"{where}: {name} = {value!r} is not a number; give a float > 0"
+        ) from None
+    if not np.isfinite(out) or out <= 0.0:
+        raise TriggerError(f"{where}: {name} = {out} must be finite and > 0")
+    return out
+
+
+def unit_constants() -> LyapunovConstants:
+    """The paper's unit constants ``c1 = c2 = c3 = c4 = 1`` (so ``ε1 = ε``).
+
+    Section V, Example 1 of the paper uses these.  They are an explicit choice, not
+    a Lyapunov certificate, so the result is marked ``estimated``.
+
+    Examples
+    --------
+    >>> unit_constants().threshold(0.05)
+    0.05
+    """
+    return LyapunovConstants(
+        c1=1.0,
+        c2=1.0,
+        c3=1.0,
+        c4=1.0,
+        source="unit",
+        estimated=True,
+        note="the paper's Example 1 choice c1 = c2 = c3 = c4 = 1 (ε1 = ε); not a certificate",
+    )
+
+
+def _square_matrix(A: Any, name: str, where: str) -> np.ndarray:
+    try:
+        arr = np.array(A, dtype=float)
+    except (TypeError, ValueError):
+        raise StabilityError(f"{where}: {name} is not a numeric matrix") from None
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1] or arr.shape[0] == 0:
+        raise StabilityError(f"{where}: {name} has shape {arr.shape}; give a square (n, n) matrix")
+    if not np.all(np.isfinite(arr)):
+        raise StabilityError(f"{where}: {name} holds NaN or inf; give finite numbers")
+    return arr
+
+
+def _constants_from_P(P: np.ndarray, c3: float) -> tuple[float, float, float, float]:
+    eig = np.linalg.eigvalsh(P)
+    return float(eig[0]), float(eig[-1]), float(c3), float(2.0 * eig[-1])
+
+
+def lyapunov_constants(A: Any, *, Q: Any = None) -> LyapunovConstants:
+    """Constants of the quadratic Lyapunov function ``eᵀPe`` of ``ė = A e``.
+
+    ``P`` solves ``AᵀP + PA = −Q`` (``scipy.linalg.solve_continuous_lyapunov``);
+    then ``c1 = λmin(P)``, ``c2 = λmax(P)``, ``c3 = λmin(Q)``, ``c4 = 2 λmax(P)``
+    (``∂V/∂e = 2Pe``).  For linear error dynamics these constants are exact, and
+    the bound of Proposition "pr:e" is a theorem.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        The error system's matrix (for ``ẋ = Ax + Bu`` with ``u = Kx + k``: ``A + BK``).
+    Q : array_like, shape (n, n), optional
+        Symmetric positive definite decay matrix (default the identity).
+
+    Returns
+    -------
+    LyapunovConstants
+        With ``source="lyapunov"``, ``estimated=False`` and ``P``, ``Q`` attached.
+
+    Raises
+    ------
+    StabilityError
+        When ``A`` is not Hurwitz (Assumption "AS:exp" fails) or ``Q`` is not
+        symmetric positive definite.
+
+    Examples
+    --------
+    >>> c = lyapunov_constants([[-1.0, 0.0], [0.0, -2.0]])
+    >>> round(c.c1, 6), round(c.c2, 6), c.c3, round(c.c4, 6)
+    (0.25, 0.5, 1.0, 1.0)
+    """
+    where = "lyapunov_constants"
+    A = _square_matrix(A, "A", where)
+    n = A.shape[0]
+    Q = np.eye(n) if Q is None else _square_matrix(Q, "Q", where)
+    if Q.shape != A.shape:
+        raise StabilityError(f"{where}: Q has shape {Q.shape}, A has {A.shape}; give equal shapes")
+    if not np.allclose(Q, Q.T, rtol=1e-10, atol=1e-12):
+        raise StabilityError(f"{where}: Q is not symmetric; give Q = Qᵀ > 0")
+    q_eig = np.linalg.eigvalsh(0.5 * (Q + Q.T))
+    if q_eig[0] <= 0.0:
+        raise StabilityError(
+            f"{where}: Q is not positive definite (smallest eigenvalue {q_eig[0]:.3g}); give Q > 0"
+        )
+    spectrum = np.linalg.eigvals(A)
+    worst = float(np.max(spectrum.real))
+    if worst >= 0.0:
+        raise StabilityError(
+            f"{where}: the error matrix is not Hurwitz (largest real part of an eigenvalue "
+            f"{worst:.3g} ≥ 0), so Assumption 'AS:exp' fails and no quadratic Lyapunov "
+            "function exists; use a stabilizing law or give the constants yourself"
+        )
+    P = solve_continuous_lyapunov(A.T, -Q)
+    P = 0.5 * (P + P.T)
+    c1, c2, c3, c4 = _constants_from_P(P, q_eig[0])
+    if c1 <= 0.0:  # cannot happen for Hurwitz A and Q > 0, up to round-off
+        raise StabilityError(f"{where}: the Lyapunov solution is not positive definite")
+    return LyapunovConstants(
+        c1=c1,
+        c2=c2,
+        c3=c3,
+        c4=c4,
+        source="lyapunov",
+        estimated=False,
+        note="from AᵀP + PA = −Q for the linear error dynamics ė = A e",
+        P=P,
+        Q=Q,
+    )
+
+
+def closed_loop_jacobian(dyn: Any, law: Any, t: float, x: Any) -> np.ndarray:
+    """Jacobian ``∂F/∂x`` of the closed loop ``F = f0 + Σ f_i γ_i`` at ``(t, x)``.
+
+    ``∂F/∂x = ∂f0/∂x + Σ_i γ_i(x) ∂f_i/∂x + Σ_i f_i ∇γ_iᵀ`` — the matrix ``A(t)`` of
+    Assumption "AS:exp" when evaluated along the reference trajectory.
+
+    Parameters
+    ----------
+    dyn : dynamics object
+        With ``f(t, x)``, ``jacobian_f0(t, x)`` and ``jacobian_f(t, x)``.
+    law : feedback law
+        With ``law(x)`` and ``law.jacobian(x)``.
+    t : float
+        Time.
+    x : array_like, shape (n,)
+        State.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> import numpy as np
+    >>> dyn = SimpleNamespace(f=lambda t, x: np.eye(1), jacobian_f0=lambda t, x: -np.eye(1),
+    ...                       jacobian_f=lambda t, x: np.zeros((1, 1, 1)))
+    >>> class Law:
+    ...     def __call__(self, x): return -2.0 * np.asarray(x)
+    ...     def jacobian(self, x): return np.array([[-2.0]])
+    >>> closed_loop_jacobian(dyn, Law(), 0.0, np.zeros(1)).tolist()
+    [[-3.0]]
+    """
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(law(x), dtype=float).reshape(-1)
+    jac = np.array(dyn.jacobian_f0(t, x), dtype=float)
+    jf = np.asarray(dyn.jacobian_f(t, x), dtype=float)
+    jac = jac + np.tensordot(u, jf, axes=(0, 0))
+    jac = jac + np.asarray(dyn.f(t, x), dtype=float) @ np.asarray(law.jacobian(x), dtype=float)
+    return jac
+
+
+def estimate_constants(
+    dyn: Any,
+    law: Any,
+    x: Any,
+    *,
+    t: float = 0.0,
+    horizon: float,
+    samples: int = 200,
+    candidates: int = 12,
+    jacobian: Any = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+) -> LyapunovConstants:
+    """Estimate ``c1 … c4`` along the reference trajectory of a nonlinear closed loop.
+
+    The reference ``ẋ = F(t, x)`` is simulated from ``x`` over ``[t, t + horizon]``
+    and the closed-loop Jacobian ``A(t_j)`` (Assumption "AS:exp") is sampled at
+    ``samples`` times.  Candidate matrices ``P`` — the identity and the Lyapunov
+    solutions ``A(t_j)ᵀP + PA(t_j) = −I`` at up to ``candidates`` sample times — are
+    each scored by ``c3(P) = min_j λmin(−(A(t_j)ᵀP + PA(t_j)))``, and the ``P`` with
+    the largest ratio ``(c1 c3)/(c2 c4)`` wins (the ratio does not depend on the
+    scale of ``P``).
+
+    This is an **estimate** (the result says so): it certifies the linearisation at
+    the sampled points only, not the remainder ``f̃`` of the paper nor the points
+    between samples.
+
+    Parameters
+    ----------
+    dyn, law : dynamics object and feedback law
+        The closed loop (see :func:`closed_loop_jacobian`).
+    x : array_like, shape (n,)
+        Initial state of the reference.
+    t : float
+        Initial time.
+    horizon : float
+        Length of the sampled stretch of the reference trajectory.
+    samples, candidates : int
+        Number of sample times, and of sample times tried as Lyapunov candidates.
+    jacobian : callable, optional
+        ``jacobian(t, x) -> (d, d)`` overriding :func:`closed_loop_jacobian` (used for
+        tube coordinates other than the state).
+    rtol, atol : float
+        Integrator tolerances for the reference.
+
+    Raises
+    ------
+    StabilityError
+        When no candidate makes ``V̇`` negative at every sample: the estimate cannot
+        confirm Assumption "AS:exp"; give the constants yourself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from types import SimpleNamespace
+    >>> dyn = SimpleNamespace(
+    ...     f0=lambda t, x: -x, f=lambda t, x: np.eye(1),
+    ...     jacobian_f0=lambda t, x: -np.eye(1), jacobian_f=lambda t, x: np.zeros((1, 1, 1)))
+    >>> class Law:
+    ...     def __call__(self, x): return -np.asarray(x)
+    ...     def jacobian(self, x): return -np.eye(1)
+    >>> c = estimate_constants(dyn, Law(), [1.0], horizon=1.0, samples=5)
+    >>> c.source, c.estimated, round(c.ratio, 6)
+    ('estimate', True, 2.0)
+    """
+    where = "estimate_constants"
+    horizon = _positive(horizon, "horizon", where)
+    if samples < 1 or candidates < 0:
+        raise TriggerError(f"{where}: samples must be ≥ 1 and candidates ≥ 0")
+    x0 = np.asarray(x, dtype=float).reshape(-1)
+
+    def rhs(s: float, y: np.ndarray) -> np.ndarray:
+        u = np.asarray(law(y), dtype=float).reshape(-1)
+        return np.asarray(dyn.f0(s, y), dtype=float) + np.asarray(dyn.f(s, y), dtype=float) @ u
+
+    times = np.linspace(t, t + horizon, samples)
+    sol = solve_ivp(rhs, (t, t + horizon), x0, t_eval=times, rtol=rtol, atol=atol)
+    if sol.status != 0:
+        raise SimulationError(f"{where}: the reference simulation failed: {sol.message}")
+    jac = jacobian if jacobian is not None else (lambda s, y: closed_loop_jacobian(dyn, law, s, y))
+    mats = np.array(
+        [np.asarray(jac(s, y), dtype=float) for s, y in zip(sol.t, sol.y.T, strict=True)]
+    )
+    d = mats.shape[1]
+    pick = np.unique(np.linspace(0, len(mats) - 1, min(candidates, len(mats))).astype(int))
+    trials = [np.eye(d)]
+    for j in pick:
+        if np.max(np.linalg.eigvals(mats[j]).real) < 0.0:
+            P = solve_continuous_lyapunov(mats[j].T, -np.eye(d))
+            trials.append(0.5 * (P + P.T))
+    best: tuple[float, np.ndarray, float] | None = None
+    for P in trials:
+        if np.linalg.eigvalsh(P)[0] <= 0.0:
+            continue
+        decay = -(np.transpose(mats, (0, 2, 1)) @ P + P @ mats)
+        c3 = float(np.min(np.linalg.eigvalsh(0.5 * (decay + np.transpose(decay, (0, 2, 1))))))
+        if c3 <= 0.0:
+            continue
+        c1, c2, _, c4 = _constants_from_P(P, c3)
+        ratio = c1 * c3 / (c2 * c4)
+        if best is None or ratio > best[0]:
+            best = (ratio, P, c3)
+    if best is None:
+        raise StabilityError(
+            f"{where}: no quadratic Lyapunov candidate makes V̇ < 0 at every one of the "
+            f"{len(mats)} sampled points of the reference; Assumption 'AS:exp' is not "
+            "confirmed — give LyapunovConstants yourself or check the law"
+        )
+    _, P, c3 = best
+    c1, c2, c3, c4 = _constants_from_P(P, c3)
+    return LyapunovConstants(
+        c1=c1,
+        c2=c2,
+        c3=c3,
+        c4=c4,
+        source="estimate",
+        estimated=True,
+        note=(
+            f"estimate: common P checked on the closed-loop Jacobian at {len(mats)} points "
+            f"of the reference over [{t:g}, {t + horizon:g}]; the remainder f̃ and points "
+            "between samples are not covered"
+        ),
+        P=P,
+        Q=None,
+    )

@@ -1,0 +1,328 @@
+"""The result of an event-triggered simulation, and the periodic-sampling comparison.
+
+:class:`Run` holds what :func:`ltlsyn.simulate.simulate` and
+:func:`ltlsyn.simulate.simulate_plan` produce: the trajectories (dense enough to
+redraw the paper's figures), the samples (events) with their kinds and delays, the
+law switches, and the summary figures — number of events (the sample at the start
+is counted separately), minimum and mean inter-event time, and the tube error
+``sup_t ‖x(t) − x_e(t)‖`` in the coordinates the guarantee is about.
+
+:func:`periodic_baseline` answers "how many samples would periodic sampling need
+for the same tube error?" by bisection on the period.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ltlsyn.exceptions import SimulationError, TriggerError
+
+__all__ = ["SAMPLE_KINDS", "LegRecord", "Run", "PeriodicBaseline", "periodic_baseline"]
+
+#: Kinds of samples: the one at the start, those the trigger asked for, those a law
+#: switch forced, and those taken when a delayed sample arrived and the trigger was
+#: already due (the trigger cannot fire while a sample is in flight).
+SAMPLE_KINDS = ("initial", "trigger", "switch", "late")
+
+
+def _frozen(values: Any, name: str, *, ndim: int) -> np.ndarray:
+    arr = np.array(values, dtype=float, copy=True)
+    if arr.ndim != ndim:
+        raise SimulationError(f"Run: {name} has {arr.ndim} dimensions, expected {ndim}")
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True, kw_only=True)
+class LegRecord:
+    """One stretch under a single law: a plan step, or the whole run of a global law.
+
+    Attributes
+    ----------
+    index : int
+        Position in the executed sequence (plan steps unrolled over the laps).
+    start, end : float
+        Times the leg began and ended.
+    cell, next_cell, transition : int or None
+        The plan step's cells and FTS transition (None for a global law).
+    exited : bool
+        True when the leg ended by crossing its exit facet.
+    """
+
+    index: int
+    start: float
+    end: float
+    cell: int | None = None
+    next_cell: int | None = None
+    transition: int | None = None
+    exited: bool = False
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Run:
+    """An event-triggered simulation: trajectories, samples, switches and figures.
+
+    Attributes
+    ----------
+    times : ndarray, shape (N,)
+        Non-decreasing time grid (the dense-output re-check grid of every
+        segment).  At a law switch the reference restarts from the event-triggered
+        state, so a switch time appears twice: end of the old leg, start of the new.
+    reference, states : ndarray, shape (N, n)
+        Reference (continuous feedback) and event-triggered states.
+    tube_errors : ndarray, shape (N,)
+        ``‖φ(x) − φ(x_e)‖`` in the tube coordinates ``φ`` (:attr:`tube_coordinates`).
+    tube_coordinates : str
+        ``"state"`` or ``"look-ahead point"`` (the unicycle), what the tube is about.
+    sample_times, sample_states : ndarray
+        The samples sent, the one at the start first.
+    sample_kinds : tuple of str
+        One of :data:`SAMPLE_KINDS` per sample.
+    arrival_times : ndarray
+        When each sample reached the controller (``= sample_times`` without delays).
+    legs : tuple of LegRecord
+        The laws executed, in order.
+    trigger : str
+        Description of the trigger (the first leg's, for a plan).
+    eps : float or None
+        The tube radius the trigger was designed for, when known.
+    recovered_events : int
+        Events ``solve_ivp`` missed (a sign change inside one step) that the re-check
+        grid found and located on the dense output.
+    """
+
+    times: np.ndarray
+    reference: np.ndarray
+    states: np.ndarray
+    tube_errors: np.ndarray
+    tube_coordinates: str
+    sample_times: np.ndarray
+    sample_states: np.ndarray
+    sample_kinds: tuple[str, ...]
+    arrival_times: np.ndarray
+    legs: tuple[LegRecord, ...]
+    trigger: str
+    eps: float | None = None
+    recovered_events: int = 0
+
+    def __post_init__(self) -> None:
+        for name, ndim in (
+            ("times", 1),
+            ("reference", 2),
+            ("states", 2),
+            ("tube_errors", 1),
+            ("sample_times", 1),
+            ("sample_states", 2),
+            ("arrival_times", 1),
+        ):
+            object.__setattr__(self, name, _frozen(getattr(self, name), name, ndim=ndim))
+        n_points = self.times.size
+        if self.reference.shape != self.states.shape or self.reference.shape[0] != n_points:
+            raise SimulationError("Run: times, reference and states must have one row per time")
+        if self.tube_errors.size != n_points:
+            raise SimulationError("Run: tube_errors needs one value per time")
+        kinds = tuple(self.sample_kinds)
+        if not (
+            len(kinds)
+            == self.sample_times.size
+            == self.arrival_times.size
+            == self.sample_states.shape[0]
+        ):
+            raise SimulationError("Run: one kind, state and arrival time per sample")
+        if not kinds or kinds[0] != "initial" or any(k not in SAMPLE_KINDS for k in kinds):
+            raise SimulationError(
+                f"Run: sample kinds must start with 'initial', be in {SAMPLE_KINDS}"
+            )
+        object.__setattr__(self, "sample_kinds", kinds)
+        object.__setattr__(self, "legs", tuple(self.legs))
+
+    @property
+    def n_events(self) -> int:
+        """Samples after the initial one (triggered, forced by switches, late)."""
+        return self.sample_times.size - 1
+
+    @property
+    def n_samples(self) -> int:
+        """All samples, the initial one included."""
+        return self.sample_times.size
+
+    @property
+    def event_times(self) -> np.ndarray:
+        """Times of the events (the initial sample excluded)."""
+        return self.sample_times[1:]
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Times at which a new law took over."""
+        return np.array([leg.start for leg in self.legs[1:]])
+
+    @property
+    def delays(self) -> np.ndarray:
+        """``Δ_k`` of every sample."""
+        return self.arrival_times - self.sample_times
+
+    @property
+    def inter_event_times(self) -> np.ndarray:
+        """Differences of consecutive sample times."""
+        return np.diff(self.sample_times)
+
+    @property
+    def min_interval(self) -> float:
+        """Smallest inter-event time ending in a triggered (or late) sample; inf if none.
+
+        Intervals ending in a sample forced by a law switch are left out: a facet
+        crossing may follow a triggered sample arbitrarily soon, which says nothing
+        about Zeno behaviour of the trigger.
+        """
+        kinds = np.array(self.sample_kinds[1:])
+        gaps = self.inter_event_times[(kinds == "trigger") | (kinds == "late")]
+        return float(gaps.min()) if gaps.size else math.inf
+
+    @property
+    def mean_interval(self) -> float:
+        """Mean of all inter-event times (inf without events)."""
+        gaps = self.inter_event_times
+        return float(gaps.mean()) if gaps.size else math.inf
+
+    @property
+    def tube_error(self) -> float:
+        """``sup_t ‖φ(x(t)) − φ(x_e(t))‖`` over :attr:`times`."""
+        return float(self.tube_errors.max()) if self.tube_errors.size else 0.0
+
+    @property
+    def final_state(self) -> np.ndarray:
+        """The event-triggered state at the end."""
+        return self.states[-1]
+
+    @property
+    def duration(self) -> float:
+        """Simulated time."""
+        return float(self.times[-1] - self.times[0])
+
+    def summary(self) -> dict[str, Any]:
+        """The summary figures as a JSON-ready dict."""
+        return {
+            "trigger": self.trigger,
+            "eps": self.eps,
+            "events": self.n_events,
+            "samples": self.n_samples,
+            "trigger_events": self.sample_kinds.count("trigger"),
+            "switch_events": self.sample_kinds.count("switch"),
+            "late_events": self.sample_kinds.count("late"),
+            "min_interval": self.min_interval,
+            "mean_interval": self.mean_interval,
+            "tube_error": self.tube_error,
+            "tube_coordinates": self.tube_coordinates,
+            "duration": self.duration,
+            "legs": len(self.legs),
+            "recovered_events": self.recovered_events,
+            "max_delay": float(self.delays.max()) if self.delays.size else 0.0,
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class PeriodicBaseline:
+    """Periodic sampling that keeps the same tube error as an event-triggered run.
+
+    Attributes
+    ----------
+    period : float
+        The largest period found whose periodic run keeps ``tube_error ≤ target``.
+    events : int
+        Events of that periodic run (initial sample excluded, like :attr:`Run.n_events`).
+    tube_error : float
+        Its tube error.
+    target : float
+        The event-triggered run's tube error.
+    ratio : float
+        Event-triggered events / periodic events (< 1: the trigger needs fewer).
+    evaluations : int
+        Periodic runs simulated.
+    """
+
+    period: float
+    events: int
+    tube_error: float
+    target: float
+    ratio: float
+    evaluations: int
+
+
+def periodic_baseline(
+    run: Run,
+    rerun: Callable[[Any], Run],
+    *,
+    rel_tol: float = 1e-3,
+    max_evaluations: int = 60,
+) -> PeriodicBaseline:
+    """The largest sampling period with the same tube error as ``run``, by bisection.
+
+    ``rerun(trigger)`` must simulate the same problem with the given trigger (a
+    :class:`~ltlsyn.triggers.PeriodicTrigger` is passed).  The bracket starts at
+    ``[p_lo, p_hi]`` with ``p_hi`` the run's duration and ``p_lo`` its smallest
+    inter-event time, halved until its periodic run keeps the tube; the bisection is
+    geometric and stops when ``p_hi/p_lo − 1 < rel_tol``.  The tube error of periodic
+    sampling need not be monotone in the period, so the result is the boundary
+    between a passing and a failing period found by bisection — the largest passing
+    period on that path, not necessarily the global one.
+
+    Raises
+    ------
+    SimulationError
+        When no period down to ``p_lo / 2**20`` keeps the tube.
+
+    Examples
+    --------
+    See ``tests/ltlsyn/test_simulate.py`` and ``benchmarks/trigger.py``.
+    """
+    from ltlsyn.triggers import PeriodicTrigger
+
+    if not rel_tol > 0.0:
+        raise TriggerError("periodic_baseline: rel_tol must be > 0")
+    target = run.tube_error
+    evaluations = 0
+
+    def attempt(period: float) -> Run:
+        nonlocal evaluations
+        evaluations += 1
+        return rerun(PeriodicTrigger(period=period))
+
+    gaps = run.inter_event_times
+    hi = max(run.duration, 1e-12)
+    lo = float(gaps[gaps > 0].min()) if np.any(gaps > 0) else hi / 2.0
+    lo = min(lo, hi)
+    good = attempt(lo)
+    halvings = 0
+    while good.tube_error > target:
+        lo *= 0.5
+        halvings += 1
+        if halvings > 20:
+            raise SimulationError(
+                f"periodic_baseline: no period down to {lo:.3g} keeps the tube error ≤ {target:.4g}"
+            )
+        good = attempt(lo)
+    top = attempt(hi)
+    if top.tube_error <= target:
+        lo, good = hi, top
+    else:
+        while hi / lo - 1.0 > rel_tol and evaluations < max_evaluations:
+            mid = math.sqrt(lo * hi)
+            trial = attempt(mid)
+            if trial.tube_error <= target:
+                lo, good = mid, trial
+            else:
+                hi = mid
+    ratio = run.n_events / good.n_events if good.n_events else math.inf
+    return PeriodicBaseline(
+        period=lo,
+        events=good.n_events,
+        tube_error=good.tube_error,
+        target=target,
+        ratio=ratio,
+        evaluations=evaluations,
+    )
