@@ -24,12 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from abstraction.exceptions import DimensionError, GeometryError
+from abstraction.cutting import Mesh, compact, cut, keep_cells, kuhn_grid
+from abstraction.exceptions import DimensionError, GeometryError, PartitionLimitError
 from abstraction.regions import Polytope
 
 __all__ = [
     "Partition",
     "FacetPlanes",
+    "ConformityReport",
+    "check_conforming",
     "partition",
 ]
 
@@ -344,6 +347,84 @@ class Partition:
         return np.array([c for c, lab in enumerate(self.labels) if name in lab], dtype=np.int64)
 
 
+def _check_inputs(workspace: Any, regions: Any, max_cell_size: Any, max_cells: Any) -> float:
+    if not isinstance(workspace, Polytope):
+        raise GeometryError(
+            f"partition: workspace is a {type(workspace).__name__}; give a Polytope "
+            "(e.g. abstraction.regions.box(...), ε-contracted)"
+        )
+    if not isinstance(regions, Mapping):
+        raise GeometryError("partition: regions must be a mapping from names to Polytopes")
+    for name, region in regions.items():
+        if not isinstance(name, str):
+            raise GeometryError(f"partition: region name {name!r} is not a string")
+        if not isinstance(region, Polytope):
+            raise GeometryError(
+                f"partition: region {name!r} is a {type(region).__name__}; give a Polytope "
+                "(a Ball becomes one through contract/expand or Ball.inscribed/circumscribed)"
+            )
+        if region.n != workspace.n:
+            raise DimensionError(
+                f"partition: region {name!r} is {region.n}-D but the workspace is "
+                f"{workspace.n}-D; give regions of the workspace's dimension"
+            )
+    try:
+        size = float(max_cell_size)
+    except (TypeError, ValueError):
+        raise GeometryError(f"partition: max_cell_size={max_cell_size!r} is not a number") from None
+    if not math.isfinite(size) or size <= 0:
+        raise GeometryError(f"partition: max_cell_size={max_cell_size!r}; give a finite size > 0")
+    if isinstance(max_cells, bool) or not isinstance(max_cells, int | np.integer) or max_cells < 1:
+        raise GeometryError(f"partition: max_cells={max_cells!r}; give a positive integer")
+    return size
+
+
+def _limit_error(count: int, max_cells: int, size: float, stage: str) -> PartitionLimitError:
+    return PartitionLimitError(
+        f"partition: {stage} {count} cells, more than max_cells={max_cells}; raise max_cells "
+        f"or increase max_cell_size (now {size:g})"
+    )
+
+
+def _inside(points: np.ndarray, simplices: np.ndarray, region: Polytope, tol: float) -> np.ndarray:
+    """Cells with every vertex on the inner side (within ``tol``) of every facet of ``region``."""
+    lo, hi = region.bbox[:, 0] - tol, region.bbox[:, 1] + tol
+    near = ((points >= lo) & (points <= hi)).all(axis=1)
+    near_idx = np.flatnonzero(near)
+    point_in = np.zeros(len(points), dtype=bool)
+    point_in[near_idx] = (points[near_idx] @ region.A.T <= region.b + tol).all(axis=1)
+    cell_in = point_in[simplices[:, 0]]
+    for i in range(1, simplices.shape[1]):
+        cell_in &= point_in[simplices[:, i]]
+    return cell_in
+
+
+def _grid_cubes(workspace: Polytope, size: float, max_cells: int, tol: float) -> Mesh:
+    n = workspace.n
+    lo, hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
+    counts = np.maximum(1, np.ceil((hi - lo) / size - 1e-9)).astype(np.int64)
+    step = (hi - lo) / counts
+    per_cube = math.factorial(n)
+    estimate = int(workspace.volume / float(np.prod(step)) * per_cube)
+    total = int(np.prod(counts.astype(object)))
+    if estimate > max_cells or total > 64 * max_cells:
+        raise _limit_error(max(estimate, 1), max_cells, size, "the grid alone would need about")
+    ijk = np.stack(np.unravel_index(np.arange(total), tuple(counts)), axis=1)
+    corners = lo + step * (ijk[:, None, :] + _CUBE_CORNERS[n][None])  # (K, 2^n, n)
+    keep = np.ones(total, dtype=bool)
+    for a, beta in zip(workspace.A, workspace.b, strict=True):
+        keep &= (corners @ a - beta).min(axis=1) <= tol
+    cubes = ijk[keep]
+    if len(cubes) * per_cube > max_cells:
+        raise _limit_error(len(cubes) * per_cube, max_cells, size, "the grid has")
+    return kuhn_grid(lo, hi, counts, cubes)
+
+
+_CUBE_CORNERS = {
+    n: np.array(np.meshgrid(*[[0, 1]] * n, indexing="ij")).reshape(n, -1).T for n in range(2, 7)
+}
+
+
 def partition(
     workspace: Polytope,
     regions: Mapping[str, Polytope],
@@ -351,5 +432,167 @@ def partition(
     max_cell_size: float,
     max_cells: int = 500_000,
 ) -> Partition:
-    """Conforming simplicial partition of ``workspace`` with exact region labels."""
-    raise NotImplementedError("partition: the cutting algorithm is being written")
+    """Conforming simplicial partition of ``workspace`` with exact region labels.
+
+    The cells cover ``workspace`` (pass the ε-contracted workspace), have disjoint
+    interiors, form a conforming mesh, each fits in a grid cube of side
+    ``max_cell_size`` and lies inside or outside each region, so
+    ``labels[c] = {name : cell c ⊆ regions[name]}`` is exact.  Geometric decisions
+    use the tolerance ``workspace.tol`` (``1e-9`` times the workspace's scale):
+    "inside" means every vertex satisfies ``A x <= b + tol``.
+
+    Algorithm (:mod:`abstraction.cutting`): Kuhn triangulation of the grid over
+    the workspace's bounding box; cut by every facet hyperplane of the workspace;
+    drop the cells outside it; cut by every facet hyperplane of every region,
+    splitting only simplices near that facet (its bounding box).  A cell that meets
+    the interior of a region ``X`` without lying in ``X`` would cross some facet
+    hyperplane of ``X`` at a point of that facet, so it would have been split:
+    hence every cell is inside or outside each region.
+
+    Parameters
+    ----------
+    workspace : Polytope
+        The (ε-contracted) workspace.
+    regions : mapping of str to Polytope
+        Named robust regions (e.g. ``{"a_in": contract(...), "b_near": expand(...)}``).
+    max_cell_size : float
+        Grid cube side bound; smaller means more, smaller cells.
+    max_cells : int
+        Hard limit on the number of cells.
+
+    Raises
+    ------
+    PartitionLimitError
+        The partition would have more than ``max_cells`` cells.
+    GeometryError, DimensionError
+        Malformed input.
+
+    Examples
+    --------
+    >>> from abstraction.regions import box
+    >>> part = partition(box([[0, 4], [0, 4]]), {"goal": box([[1, 2], [1, 3]])},
+    ...                  max_cell_size=1.0)
+    >>> part.n_cells, round(float(part.volumes[part.cells_with("goal")].sum()), 12)
+    (32, 2.0)
+    """
+    size = _check_inputs(workspace, regions, max_cell_size, max_cells)
+    tol = workspace.tol
+    mesh = _grid_cubes(workspace, size, max_cells, tol)
+    for a, beta in zip(workspace.A, workspace.b, strict=True):
+        mesh = cut(mesh, a, float(beta), tol=tol)
+        if mesh.n_cells > max_cells:
+            raise _limit_error(mesh.n_cells, max_cells, size, "cutting the workspace gave")
+    mesh = keep_cells(mesh, _inside(mesh.points, mesh.simplices, workspace, tol))
+    ws_lo, ws_hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
+    for name, region in regions.items():
+        for i in range(region.n_facets):
+            facet = region.facet_vertices(i)
+            window = (np.maximum(facet.min(axis=0), ws_lo), np.minimum(facet.max(axis=0), ws_hi))
+            if (window[0] > window[1] + tol).any():
+                continue
+            mesh = cut(mesh, region.A[i], float(region.b[i]), tol=tol, window=window)
+            if mesh.n_cells > max_cells:
+                raise _limit_error(
+                    mesh.n_cells, max_cells, size, f"cutting by region {name!r} gave"
+                )
+    mesh = compact(keep_cells(mesh, np.argsort(mesh.origin, kind="stable")))  # cube order
+    names = tuple(regions)
+    bits = np.zeros(mesh.n_cells, dtype=np.int64)
+    for k, region in enumerate(regions.values()):
+        bits |= _inside(mesh.points, mesh.simplices, region, tol).astype(np.int64) << k
+    distinct, which = np.unique(bits, return_inverse=True)
+    sets = [frozenset(nm for k, nm in enumerate(names) if (int(m) >> k) & 1) for m in distinct]
+    labels = tuple(sets[w] for w in which.ravel().tolist())
+    return Partition(points=mesh.points, simplices=mesh.simplices, labels=labels,
+                     region_names=names)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ConformityReport:
+    """Result of :func:`check_conforming`.
+
+    Attributes
+    ----------
+    n_interior_facets, n_boundary_facets : int
+        Facets shared by two cells (counted once) and facets of one cell.
+    folded_facets : ndarray of int, shape (k, 2)
+        ``(cell, i)`` whose neighbour across facet ``i`` lies on the same side.
+    stray_boundary_facets : ndarray of int, shape (k, 2)
+        ``(cell, i)`` with no neighbour but not on the workspace boundary (a
+        hanging vertex or a hole); empty when no workspace was given.
+    volume_gap : float or None
+        ``(Σ cell volumes − workspace volume) / workspace volume``.
+    """
+
+    n_interior_facets: int
+    n_boundary_facets: int
+    folded_facets: np.ndarray
+    stray_boundary_facets: np.ndarray
+    volume_gap: float | None
+
+    @property
+    def ok(self) -> bool:
+        """No folded or stray facet, and (when checked) the volumes add up to 1e-9."""
+        return (
+            self.folded_facets.size == 0
+            and self.stray_boundary_facets.size == 0
+            and (self.volume_gap is None or abs(self.volume_gap) <= 1e-9)
+        )
+
+
+def check_conforming(part: Partition, workspace: Polytope | None = None,
+                     *, tol: float | None = None) -> ConformityReport:
+    """Diagnose a partition: folded neighbours, stray boundary facets, volume coverage.
+
+    A partition built by :func:`partition` is conforming iff every facet either
+    has a neighbour on its other side or lies on a facet of the workspace.  (Each
+    facet bounds at most two cells: :class:`Partition` rejects more.)
+
+    Parameters
+    ----------
+    part : Partition
+    workspace : Polytope, optional
+        When given, boundary facets must lie on its boundary and the cell volumes
+        must add up to its volume.
+    tol : float, optional
+        Distance tolerance (default ``workspace.tol`` or ``1e-9`` times the scale).
+
+    Examples
+    --------
+    >>> from abstraction.regions import box
+    >>> report = check_conforming(partition(box([[0, 1], [0, 1]]), {}, max_cell_size=0.5),
+    ...                           box([[0, 1], [0, 1]]))
+    >>> report.ok, report.n_boundary_facets
+    (True, 8)
+    """
+    if tol is None:
+        scale = max(1.0, float(np.abs(part.points).max()))
+        tol = workspace.tol if workspace is not None else 1e-9 * scale
+    planes = part.facet_planes()
+    nb = part.neighbours
+    cells, local = np.nonzero(nb >= 0)
+    others = nb[cells, local]
+    facet_sum = part.simplices[cells].sum(axis=1) - part.simplices[cells, local]
+    apex = part.simplices[others].sum(axis=1) - facet_sum
+    height = (np.einsum("ij,ij->i", planes.normals[cells, local], part.points[apex])
+              - planes.offsets[cells, local])
+    folded = np.stack([cells, local], axis=1)[height <= tol]
+    bcells, blocal = np.nonzero(nb < 0)
+    stray = np.zeros((0, 2), dtype=np.int64)
+    gap = None
+    if workspace is not None:
+        k = part.n + 1
+        cols = np.array([[j for j in range(k) if j != i] for i in range(k)])
+        verts = part.points[part.simplices[bcells][np.arange(len(bcells))[:, None],
+                                                   cols[blocal]]]  # (B, n, n)
+        dist = np.abs(np.einsum("bvn,fn->bvf", verts, workspace.A) - workspace.b)
+        on_some = (dist <= tol).all(axis=1).any(axis=1)
+        stray = np.stack([bcells, blocal], axis=1)[~on_some]
+        gap = float((part.volumes.sum() - workspace.volume) / workspace.volume)
+    return ConformityReport(
+        n_interior_facets=int(len(cells) // 2),
+        n_boundary_facets=int(len(bcells)),
+        folded_facets=folded,
+        stray_boundary_facets=stray,
+        volume_gap=gap,
+    )
