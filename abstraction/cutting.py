@@ -26,10 +26,27 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["Mesh", "kuhn_grid", "cut", "side_signs", "keep_cells", "compact"]
+if TYPE_CHECKING:
+    from abstraction.partition import Partition
+    from abstraction.polytope import Polytope
+
+__all__ = [
+    "Mesh",
+    "kuhn_grid",
+    "cubes_meeting",
+    "cells_near",
+    "cut",
+    "keep_cells",
+    "compact",
+    "BucketIndex",
+    "bucket_index",
+    "ConformityReport",
+    "check_conforming",
+]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -110,6 +127,24 @@ def kuhn_grid(lo: np.ndarray, hi: np.ndarray, counts: np.ndarray, cubes: np.ndar
                 step=(hi - lo) / counts, counts=counts)
 
 
+def cubes_meeting(lo: np.ndarray, hi: np.ndarray, counts: np.ndarray, A: np.ndarray,
+                  b: np.ndarray, tol: float) -> np.ndarray:
+    """Corner indices (C order) of the grid cubes not cut off by a single facet of ``A x <= b``.
+
+    A superset of the cubes meeting the polytope: a cube is dropped only when all
+    its corners are beyond one facet hyperplane by more than ``tol``.
+    """
+    n = lo.size
+    step = (hi - lo) / counts
+    ijk = np.stack(np.unravel_index(np.arange(int(np.prod(counts))), tuple(counts)), axis=1)
+    corner_offsets = np.array(np.meshgrid(*[[0, 1]] * n, indexing="ij")).reshape(n, -1).T
+    corners = lo + step * (ijk[:, None, :] + corner_offsets[None])  # (K, 2^n, n)
+    keep = np.ones(len(ijk), dtype=bool)
+    for a, beta in zip(A, b, strict=True):
+        keep &= (corners @ a - beta).min(axis=1) <= tol
+    return ijk[keep]
+
+
 def cells_near(mesh: Mesh, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Indices (sorted) of the cells of every cube within one cube of the box ``[lo, hi]``.
 
@@ -124,12 +159,6 @@ def cells_near(mesh: Mesh, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     wanted = np.zeros(tuple(mesh.counts), dtype=bool)
     wanted[tuple(slice(a, b + 1) for a, b in zip(first, last, strict=True))] = True
     return np.flatnonzero(wanted.ravel()[mesh.origin])
-
-
-def side_signs(points: np.ndarray, normal: np.ndarray, offset: float, tol: float) -> np.ndarray:
-    """Sign of ``normal·x − offset`` per point: ``+1``, ``-1``, or ``0`` within ``tol``."""
-    d = points @ normal - offset
-    return np.where(d > tol, 1, np.where(d < -tol, -1, 0)).astype(np.int8)
 
 
 _PAIRS_CACHE: dict[int, np.ndarray] = {}
@@ -281,3 +310,153 @@ def compact(mesh: Mesh) -> Mesh:
     renumber[head_order] = np.arange(len(head_order))
     return replace(mesh, points=coords[head_order],
                    simplices=renumber[rep[inverse.ravel()]].reshape(mesh.simplices.shape))
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class BucketIndex:
+    """Uniform bucket grid over a mesh: bucket → cells whose inflated bbox meets it.
+
+    ``cells[indptr[k]:indptr[k+1]]`` are the cells of bucket ``k`` (C-order index
+    of a grid of ``shape`` buckets of side ``side`` from ``origin``).
+    """
+
+    origin: np.ndarray
+    side: float
+    shape: np.ndarray
+    indptr: np.ndarray
+    cells: np.ndarray
+    tol: float
+
+    def candidates(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pairs ``(point_of, cell)``: every cell that may contain each finite point of ``pts``."""
+        finite = np.isfinite(pts).all(axis=1)
+        grid = np.floor((np.where(finite[:, None], pts, 0.0) - self.origin) / self.side)
+        margin = np.ceil(self.tol / self.side)
+        inside = finite & ((grid >= -margin) & (grid <= self.shape - 1 + margin)).all(axis=1)
+        which = np.flatnonzero(inside)
+        grid = np.clip(grid[which].astype(np.int64), 0, self.shape - 1)
+        bucket = np.ravel_multi_index(tuple(grid.T), tuple(self.shape))
+        start, stop = self.indptr[bucket], self.indptr[bucket + 1]
+        counts = stop - start
+        rank = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        return np.repeat(which, counts), self.cells[np.repeat(start, counts) + rank]
+
+
+def bucket_index(points: np.ndarray, simplices: np.ndarray) -> BucketIndex:
+    """A :class:`BucketIndex` with buckets about the size of a typical cell."""
+    n = points.shape[1]
+    corners = points[simplices]
+    lo_all, hi_all = points.min(axis=0), points.max(axis=0)
+    tol = 1e-9 * max(1.0, float(np.abs(points).max()))
+    side = float(np.median((corners.max(axis=1) - corners.min(axis=1)).max(axis=1)))
+    side = max(side, float((hi_all - lo_all).max()) / 2048.0, tol)
+    shape = np.maximum(1, np.ceil((hi_all - lo_all) / side).astype(np.int64))
+    lo = np.clip(((corners.min(axis=1) - tol - lo_all) // side).astype(np.int64), 0, shape - 1)
+    hi = np.clip(((corners.max(axis=1) + tol - lo_all) // side).astype(np.int64), 0, shape - 1)
+    span = hi - lo + 1
+    counts = span.prod(axis=1)
+    cell_ids = np.repeat(np.arange(len(simplices)), counts)
+    rank = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    offset = np.zeros((len(rank), n), dtype=np.int64)
+    sp = span[cell_ids]
+    for d in range(n - 1, -1, -1):
+        offset[:, d] = rank % sp[:, d]
+        rank = rank // sp[:, d]
+    bucket = np.ravel_multi_index(tuple((lo[cell_ids] + offset).T), tuple(shape))
+    order = np.lexsort((cell_ids, bucket))
+    indptr = np.zeros(int(shape.prod()) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(bucket, minlength=int(shape.prod())), out=indptr[1:])
+    return BucketIndex(origin=lo_all, side=side, shape=shape, indptr=indptr,
+                       cells=cell_ids[order], tol=tol)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ConformityReport:
+    """Result of :func:`check_conforming`.
+
+    Attributes
+    ----------
+    n_interior_facets, n_boundary_facets : int
+        Facets shared by two cells (counted once) and facets of one cell.
+    folded_facets : ndarray of int, shape (k, 2)
+        ``(cell, i)`` whose neighbour across facet ``i`` lies on the same side.
+    stray_boundary_facets : ndarray of int, shape (k, 2)
+        ``(cell, i)`` with no neighbour but not on the workspace boundary (a
+        hanging vertex or a hole); empty when no workspace was given.
+    volume_gap : float or None
+        ``(Σ cell volumes − workspace volume) / workspace volume``.
+    """
+
+    n_interior_facets: int
+    n_boundary_facets: int
+    folded_facets: np.ndarray
+    stray_boundary_facets: np.ndarray
+    volume_gap: float | None
+
+    @property
+    def ok(self) -> bool:
+        """No folded or stray facet, and (when checked) the volumes add up to 1e-9."""
+        return (
+            self.folded_facets.size == 0
+            and self.stray_boundary_facets.size == 0
+            and (self.volume_gap is None or abs(self.volume_gap) <= 1e-9)
+        )
+
+
+def check_conforming(part: Partition, workspace: Polytope | None = None,
+                     *, tol: float | None = None) -> ConformityReport:
+    """Diagnose a partition: folded neighbours, stray boundary facets, volume coverage.
+
+    A partition built by :func:`partition` is conforming iff every facet either
+    has a neighbour on its other side or lies on a facet of the workspace.  (Each
+    facet bounds at most two cells: :class:`Partition` rejects more.)
+
+    Parameters
+    ----------
+    part : Partition
+    workspace : Polytope, optional
+        When given, boundary facets must lie on its boundary and the cell volumes
+        must add up to its volume.
+    tol : float, optional
+        Distance tolerance (default ``workspace.tol`` or ``1e-9`` times the scale).
+
+    Examples
+    --------
+    >>> from abstraction.partition import partition
+    >>> from abstraction.regions import box
+    >>> report = check_conforming(partition(box([[0, 1], [0, 1]]), {}, max_cell_size=0.5),
+    ...                           box([[0, 1], [0, 1]]))
+    >>> report.ok, report.n_boundary_facets
+    (True, 8)
+    """
+    if tol is None:
+        scale = max(1.0, float(np.abs(part.points).max()))
+        tol = workspace.tol if workspace is not None else 1e-9 * scale
+    planes = part.facet_planes()
+    nb = part.neighbours
+    cells, local = np.nonzero(nb >= 0)
+    others = nb[cells, local]
+    facet_sum = part.simplices[cells].sum(axis=1) - part.simplices[cells, local]
+    apex = part.simplices[others].sum(axis=1) - facet_sum
+    height = (np.einsum("ij,ij->i", planes.normals[cells, local], part.points[apex])
+              - planes.offsets[cells, local])
+    folded = np.stack([cells, local], axis=1)[height <= tol]
+    bcells, blocal = np.nonzero(nb < 0)
+    stray = np.zeros((0, 2), dtype=np.int64)
+    gap = None
+    if workspace is not None:
+        k = part.n + 1
+        cols = np.array([[j for j in range(k) if j != i] for i in range(k)])
+        verts = part.points[part.simplices[bcells][np.arange(len(bcells))[:, None],
+                                                   cols[blocal]]]  # (B, n, n)
+        dist = np.abs(np.einsum("bvn,fn->bvf", verts, workspace.A) - workspace.b)
+        on_some = (dist <= tol).all(axis=1).any(axis=1)
+        stray = np.stack([bcells, blocal], axis=1)[~on_some]
+        gap = float((part.volumes.sum() - workspace.volume) / workspace.volume)
+    return ConformityReport(
+        n_interior_facets=int(len(cells) // 2),
+        n_boundary_facets=int(len(bcells)),
+        folded_facets=folded,
+        stray_boundary_facets=stray,
+        volume_gap=gap,
+    )

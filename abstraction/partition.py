@@ -24,7 +24,18 @@ from typing import Any
 
 import numpy as np
 
-from abstraction.cutting import Mesh, compact, cut, keep_cells, kuhn_grid
+from abstraction.cutting import (
+    BucketIndex,
+    ConformityReport,
+    Mesh,
+    bucket_index,
+    check_conforming,
+    compact,
+    cubes_meeting,
+    cut,
+    keep_cells,
+    kuhn_grid,
+)
 from abstraction.exceptions import DimensionError, GeometryError, PartitionLimitError
 from abstraction.regions import Polytope
 
@@ -87,17 +98,6 @@ class FacetPlanes:
 
     normals: np.ndarray  # (C, n+1, n)
     offsets: np.ndarray  # (C, n+1)
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class _LocateIndex:
-    """Uniform bucket grid: bucket → cells whose (tolerance-inflated) bbox meets it."""
-
-    origin: np.ndarray
-    side: float
-    shape: np.ndarray
-    indptr: np.ndarray
-    cells: np.ndarray
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -261,31 +261,8 @@ class Partition:
         return self._facet_planes
 
     @cached_property
-    def _locate_index(self) -> _LocateIndex:
-        corners = self.points[self.simplices]
-        lo_all, hi_all = self.points.min(axis=0), self.points.max(axis=0)
-        tol = 1e-9 * max(1.0, float(np.abs(self.points).max()))
-        side = float(np.median((corners.max(axis=1) - corners.min(axis=1)).max(axis=1)))
-        side = max(side, float((hi_all - lo_all).max()) / 2048.0, tol)
-        shape = np.maximum(1, np.ceil((hi_all - lo_all) / side).astype(np.int64))
-        lo = np.clip(((corners.min(axis=1) - tol - lo_all) // side).astype(np.int64), 0, shape - 1)
-        hi = np.clip(((corners.max(axis=1) + tol - lo_all) // side).astype(np.int64), 0, shape - 1)
-        span = hi - lo + 1
-        counts = span.prod(axis=1)
-        cell_ids = np.repeat(np.arange(self.n_cells), counts)
-        rank = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        offset = np.zeros((len(rank), self.n), dtype=np.int64)
-        rem = rank.copy()
-        sp = span[cell_ids]
-        for d in range(self.n - 1, -1, -1):
-            offset[:, d] = rem % sp[:, d]
-            rem //= sp[:, d]
-        bucket = np.ravel_multi_index(tuple((lo[cell_ids] + offset).T), tuple(shape))
-        order = np.lexsort((cell_ids, bucket))
-        indptr = np.zeros(int(shape.prod()) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(bucket, minlength=int(shape.prod())), out=indptr[1:])
-        return _LocateIndex(origin=lo_all, side=side, shape=shape, indptr=indptr,
-                            cells=cell_ids[order])
+    def _locate_index(self) -> BucketIndex:
+        return bucket_index(self.points, self.simplices)
 
     def locate(self, x: Any, *, tol: float = 1e-10) -> int | np.ndarray:
         """The cell containing ``x``, or ``-1`` when no cell does.
@@ -310,19 +287,7 @@ class Partition:
         single = pts.ndim == 1
         pts = np.atleast_2d(pts)
         out = np.full(len(pts), -1, dtype=np.int64)
-        finite = np.isfinite(pts).all(axis=1)
-        idx = self._locate_index
-        grid = np.floor((pts - idx.origin) / idx.side).astype(np.int64)
-        margin = np.ceil(1e-9 * max(1.0, float(np.abs(self.points).max())) / idx.side)
-        inside = finite & ((grid >= -margin) & (grid <= idx.shape - 1 + margin)).all(axis=1)
-        grid = np.clip(grid, 0, idx.shape - 1)
-        which = np.flatnonzero(inside)
-        bucket = np.ravel_multi_index(tuple(grid[which].T), tuple(idx.shape))
-        start, stop = idx.indptr[bucket], idx.indptr[bucket + 1]
-        counts = stop - start
-        point_of = np.repeat(which, counts)
-        rank = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        cand = idx.cells[np.repeat(start, counts) + rank]
+        point_of, cand = self._locate_index.candidates(pts)
         lam = self.barycentric(cand, pts[point_of])
         hit = lam.min(axis=1) >= -tol
         found = np.full(len(pts), np.iinfo(np.int64).max, dtype=np.int64)
@@ -399,30 +364,18 @@ def _inside(points: np.ndarray, simplices: np.ndarray, region: Polytope, tol: fl
     return cell_in
 
 
-def _grid_cubes(workspace: Polytope, size: float, max_cells: int, tol: float) -> Mesh:
-    n = workspace.n
+def _grid_mesh(workspace: Polytope, size: float, max_cells: int, tol: float) -> Mesh:
     lo, hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
     counts = np.maximum(1, np.ceil((hi - lo) / size - 1e-9)).astype(np.int64)
-    step = (hi - lo) / counts
-    per_cube = math.factorial(n)
-    estimate = int(workspace.volume / float(np.prod(step)) * per_cube)
+    per_cube = math.factorial(workspace.n)
+    estimate = int(workspace.volume / float(np.prod((hi - lo) / counts)) * per_cube)
     total = int(np.prod(counts.astype(object)))
     if estimate > max_cells or total > 64 * max_cells:
         raise _limit_error(max(estimate, 1), max_cells, size, "the grid alone would need about")
-    ijk = np.stack(np.unravel_index(np.arange(total), tuple(counts)), axis=1)
-    corners = lo + step * (ijk[:, None, :] + _CUBE_CORNERS[n][None])  # (K, 2^n, n)
-    keep = np.ones(total, dtype=bool)
-    for a, beta in zip(workspace.A, workspace.b, strict=True):
-        keep &= (corners @ a - beta).min(axis=1) <= tol
-    cubes = ijk[keep]
+    cubes = cubes_meeting(lo, hi, counts, workspace.A, workspace.b, tol)
     if len(cubes) * per_cube > max_cells:
         raise _limit_error(len(cubes) * per_cube, max_cells, size, "the grid has")
     return kuhn_grid(lo, hi, counts, cubes)
-
-
-_CUBE_CORNERS = {
-    n: np.array(np.meshgrid(*[[0, 1]] * n, indexing="ij")).reshape(n, -1).T for n in range(2, 7)
-}
 
 
 def partition(
@@ -477,7 +430,7 @@ def partition(
     """
     size = _check_inputs(workspace, regions, max_cell_size, max_cells)
     tol = workspace.tol
-    mesh = _grid_cubes(workspace, size, max_cells, tol)
+    mesh = _grid_mesh(workspace, size, max_cells, tol)
     for a, beta in zip(workspace.A, workspace.b, strict=True):
         mesh = cut(mesh, a, float(beta), tol=tol)
         if mesh.n_cells > max_cells:
@@ -505,94 +458,3 @@ def partition(
     labels = tuple(sets[w] for w in which.ravel().tolist())
     return Partition(points=mesh.points, simplices=mesh.simplices, labels=labels,
                      region_names=names)
-
-
-@dataclass(frozen=True, kw_only=True)
-class ConformityReport:
-    """Result of :func:`check_conforming`.
-
-    Attributes
-    ----------
-    n_interior_facets, n_boundary_facets : int
-        Facets shared by two cells (counted once) and facets of one cell.
-    folded_facets : ndarray of int, shape (k, 2)
-        ``(cell, i)`` whose neighbour across facet ``i`` lies on the same side.
-    stray_boundary_facets : ndarray of int, shape (k, 2)
-        ``(cell, i)`` with no neighbour but not on the workspace boundary (a
-        hanging vertex or a hole); empty when no workspace was given.
-    volume_gap : float or None
-        ``(Σ cell volumes − workspace volume) / workspace volume``.
-    """
-
-    n_interior_facets: int
-    n_boundary_facets: int
-    folded_facets: np.ndarray
-    stray_boundary_facets: np.ndarray
-    volume_gap: float | None
-
-    @property
-    def ok(self) -> bool:
-        """No folded or stray facet, and (when checked) the volumes add up to 1e-9."""
-        return (
-            self.folded_facets.size == 0
-            and self.stray_boundary_facets.size == 0
-            and (self.volume_gap is None or abs(self.volume_gap) <= 1e-9)
-        )
-
-
-def check_conforming(part: Partition, workspace: Polytope | None = None,
-                     *, tol: float | None = None) -> ConformityReport:
-    """Diagnose a partition: folded neighbours, stray boundary facets, volume coverage.
-
-    A partition built by :func:`partition` is conforming iff every facet either
-    has a neighbour on its other side or lies on a facet of the workspace.  (Each
-    facet bounds at most two cells: :class:`Partition` rejects more.)
-
-    Parameters
-    ----------
-    part : Partition
-    workspace : Polytope, optional
-        When given, boundary facets must lie on its boundary and the cell volumes
-        must add up to its volume.
-    tol : float, optional
-        Distance tolerance (default ``workspace.tol`` or ``1e-9`` times the scale).
-
-    Examples
-    --------
-    >>> from abstraction.regions import box
-    >>> report = check_conforming(partition(box([[0, 1], [0, 1]]), {}, max_cell_size=0.5),
-    ...                           box([[0, 1], [0, 1]]))
-    >>> report.ok, report.n_boundary_facets
-    (True, 8)
-    """
-    if tol is None:
-        scale = max(1.0, float(np.abs(part.points).max()))
-        tol = workspace.tol if workspace is not None else 1e-9 * scale
-    planes = part.facet_planes()
-    nb = part.neighbours
-    cells, local = np.nonzero(nb >= 0)
-    others = nb[cells, local]
-    facet_sum = part.simplices[cells].sum(axis=1) - part.simplices[cells, local]
-    apex = part.simplices[others].sum(axis=1) - facet_sum
-    height = (np.einsum("ij,ij->i", planes.normals[cells, local], part.points[apex])
-              - planes.offsets[cells, local])
-    folded = np.stack([cells, local], axis=1)[height <= tol]
-    bcells, blocal = np.nonzero(nb < 0)
-    stray = np.zeros((0, 2), dtype=np.int64)
-    gap = None
-    if workspace is not None:
-        k = part.n + 1
-        cols = np.array([[j for j in range(k) if j != i] for i in range(k)])
-        verts = part.points[part.simplices[bcells][np.arange(len(bcells))[:, None],
-                                                   cols[blocal]]]  # (B, n, n)
-        dist = np.abs(np.einsum("bvn,fn->bvf", verts, workspace.A) - workspace.b)
-        on_some = (dist <= tol).all(axis=1).any(axis=1)
-        stray = np.stack([bcells, blocal], axis=1)[~on_some]
-        gap = float((part.volumes.sum() - workspace.volume) / workspace.volume)
-    return ConformityReport(
-        n_interior_facets=int(len(cells) // 2),
-        n_boundary_facets=int(len(bcells)),
-        folded_facets=folded,
-        stray_boundary_facets=stray,
-        volume_gap=gap,
-    )
