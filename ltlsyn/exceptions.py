@@ -19,6 +19,8 @@ __all__ = [
     "UnsupportedOperatorError",
     "UnknownAtomError",
     "FormulaTooLargeError",
+    "FormulaTypeError",
+    "AtomNameCollisionError",
     "AutomatonError",
     "ModelError",
     "ExpressionError",
@@ -68,6 +70,14 @@ class UnknownAtomError(FormulaError):
 
 class FormulaTooLargeError(FormulaError):
     """The formula exceeds the size limit that keeps translation fast."""
+
+
+class FormulaTypeError(FormulaError, TypeError):
+    """A formula (or a list of region names) was given as the wrong Python type."""
+
+
+class AtomNameCollisionError(FormulaError):
+    """A region name equals a robust atom name of another region (``a`` and ``a_in``)."""
 
 
 class AutomatonError(LtlsynError, ValueError):
