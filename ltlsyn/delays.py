@@ -39,6 +39,7 @@ import numpy as np
 from scipy.special import lambertw
 
 from ltlsyn.exceptions import TriggerError
+from ltlsyn.triggers import EventFunction, radius_event
 from ltlsyn.tube import StateCoordinates
 
 __all__ = [
@@ -371,7 +372,7 @@ class DelayTolerantTrigger:
 
     def event_function(
         self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
-    ) -> Callable[[float, np.ndarray], float]:
+    ) -> EventFunction:
         """Bind to the sample: ``g(s, y) = h_Δ(s) − ‖y − x_k‖``."""
         x_k = np.array(x, dtype=float)
         radius = self.trigger.radius_function(dyn, law, t, x_k, coordinates=coordinates)
@@ -385,11 +386,7 @@ class DelayTolerantTrigger:
                 f"{limit:.4g} in the worst case; lower the delay or ε"
             )
 
-        def g(s: float, y: np.ndarray) -> float:
-            diff = y - x_k
-            return delay_tolerant_radius(radius(s), l, p, delay) - math.sqrt(float(diff @ diff))
-
-        return g
+        return radius_event(lambda s: delay_tolerant_radius(radius(s), l, p, delay), x_k)
 
     def describe(self) -> str:
         """One line: the wrapped trigger and the delay it absorbs."""

@@ -143,6 +143,56 @@ class _Sample:
     law: Any
 
 
+@dataclass(frozen=True)
+class _Check:
+    """A terminal event of a segment: ``value(t, z)`` crossing 0 in ``direction``."""
+
+    kind: str
+    direction: int
+    value: Callable[[float, np.ndarray], float]
+    values: Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _first_violation(
+    checks: Sequence[_Check], grid: np.ndarray, z_grid: np.ndarray, t_end: float
+) -> tuple[int, int] | None:
+    """(check index, grid index) of the earliest strict violation before ``t_end``."""
+    time_tol = 1e-10 * max(1.0, abs(t_end))
+    inner = grid < t_end - time_tol
+    inner[0] = False
+    best: tuple[int, int] | None = None
+    for c, check in enumerate(checks):
+        signed = check.values(grid, z_grid.T) * check.direction
+        value_tol = 1e-9 * max(1.0, abs(float(signed[0])))
+        bad = np.nonzero(inner & (signed > value_tol))[0]
+        if bad.size and (best is None or bad[0] < best[1]):
+            best = (c, int(bad[0]))
+    return best
+
+
+def _locate(
+    checks: Sequence[_Check], missed: tuple[int, int], grid: np.ndarray, dense: Any
+) -> tuple[float, str]:
+    """Root of the missed event on the dense output, between two grid points."""
+    c, j = missed
+    check = checks[c]
+
+    def value(s: float) -> float:
+        return check.value(s, dense(s))
+
+    a, b = float(grid[j - 1]), float(grid[j])
+    fa, fb = value(a), value(b)
+    if fa == 0.0:
+        return a, check.kind
+    if fa * fb > 0.0:
+        raise MissedEventError(
+            f"a {check.kind} event between t = {a:.9g} and {b:.9g} could not be bracketed on "
+            "the dense output; lower rtol or raise check_per_step"
+        )
+    root = brentq(value, a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+    return float(root), check.kind
+
+
 class _Engine:
     """One run: mutable bookkeeping behind :func:`simulate` and :func:`simulate_plan`."""
 
@@ -161,6 +211,7 @@ class _Engine:
         self.legs: list[LegRecord] = []
         self.recovered = 0
         self.leg_start = True
+        self.last_step: float | None = None
 
     # -- samples -----------------------------------------------------------------
     def take_sample(self, t: float, x_e: np.ndarray, kind: str, law: Any) -> None:
@@ -208,24 +259,38 @@ class _Engine:
         self.blocks.append(z[:, skip:].T)
 
     # -- one segment -------------------------------------------------------------
+    def _checks(self, plane: Any) -> list[_Check]:
+        n = self.n
+        checks = []
+        if not self.pending:  # the trigger is armed only when no sample is in flight
+            g = self.event_fn
+            checks.append(
+                _Check(
+                    "trigger", -1, lambda s, z: g(s, z[n:]), lambda s, zs: g.values(s, zs[:, n:])
+                )
+            )
+        if plane is not None:
+            normal, offset = plane
+            cmap = self.coords.map
+            checks.append(
+                _Check(
+                    "exit",
+                    +1,
+                    lambda s, z: float(normal @ cmap(z[n:])) - offset,
+                    lambda s, zs: cmap(zs[:, n:]) @ normal - offset,
+                )
+            )
+        return checks
+
     def segment(
         self, law: Any, t0: float, z0: np.ndarray, t_stop: float, plane: Any
     ) -> tuple[float, np.ndarray, str]:
         dyn, n = self.dyn, self.n
         u_held = self.u_applied
-        armed = not self.pending
-        checks: list[tuple[str, Callable[[float, np.ndarray], float], int]] = []
-        if armed:
-            g = self.event_fn
-            checks.append(("trigger", lambda s, z: g(s, z[n:]), -1))
-        if plane is not None:
-            normal, offset = plane
-            cmap = self.coords.map
-            checks.append(("exit", lambda s, z: float(normal @ cmap(z[n:])) - offset, +1))
-        for kind, fn, direction in checks:
-            value = fn(t0, z0)
-            if value * direction >= 0.0:
-                return t0, z0, kind
+        checks = self._checks(plane)
+        for check in checks:
+            if check.value(t0, z0) * check.direction >= 0.0:
+                return t0, z0, check.kind
         if t_stop <= t0:
             return t0, z0, "stop"
 
@@ -235,11 +300,15 @@ class _Engine:
             return np.concatenate((dyn.rhs(s, x, u), dyn.rhs(s, x_e, u_held)))
 
         events = []
-        for _, fn, direction in checks:
+        for check in checks:
+            fn = check.value
             fn.terminal = True  # type: ignore[attr-defined]
-            fn.direction = direction  # type: ignore[attr-defined]
+            fn.direction = check.direction  # type: ignore[attr-defined]
             events.append(fn)
         opts = self.opts
+        first_step = None
+        if self.last_step is not None:
+            first_step = min(self.last_step, t_stop - t0)
         sol = solve_ivp(
             rhs,
             (t0, t_stop),
@@ -250,26 +319,29 @@ class _Engine:
             rtol=opts.rtol,
             atol=opts.atol,
             max_step=opts.max_step,
+            first_step=first_step,
         )
         if sol.status == -1:
             raise SimulationError(
                 f"integrator failed on [{t0:.6g}, {t_stop:.6g}] from x_e = {z0[n:].tolist()}: "
                 f"{sol.message}; lower rtol/atol or check the dynamics"
             )
+        if sol.t.size > 2:  # the last step may be cut short by an event or t_stop
+            self.last_step = float(sol.t[-2] - sol.t[-3]) if sol.t.size > 3 else None
         t_end, kind = float(sol.t[-1]), "stop"
         if sol.status == 1:
             hits = [(float(te[0]), i) for i, te in enumerate(sol.t_events) if te.size]
             t_end, which = min(hits)
-            kind = checks[which][0]
+            kind = checks[which].kind
         grid = self._grid(sol.t, t0, t_end)
         z_grid = sol.sol(grid)
         if not np.all(np.isfinite(z_grid)):
             raise SimulationError(
                 f"non-finite state on [{t0:.6g}, {t_end:.6g}]; the dynamics blow up"
             )
-        missed = self._first_violation(checks, grid, z_grid, t_end)
+        missed = _first_violation(checks, grid, z_grid, t_end)
         if missed is not None:
-            t_end, kind = self._locate(checks, missed, grid, sol.sol)
+            t_end, kind = _locate(checks, missed, grid, sol.sol)
             self.recovered += 1
             keep = grid < t_end
             grid = np.append(grid[keep], t_end)
@@ -288,43 +360,6 @@ class _Engine:
         else:
             grid = np.array([t0])
         return np.append(grid, t_end)
-
-    @staticmethod
-    def _first_violation(
-        checks: Sequence[Any], grid: np.ndarray, z_grid: np.ndarray, t_end: float
-    ) -> tuple[int, int] | None:
-        """(check index, grid index) of the earliest strict violation before ``t_end``."""
-        time_tol = 1e-10 * max(1.0, abs(t_end))
-        inner = np.nonzero(grid < t_end - time_tol)[0]
-        best: tuple[int, int] | None = None
-        for c, (_, fn, direction) in enumerate(checks):
-            start = fn(grid[0], z_grid[:, 0]) * direction
-            value_tol = 1e-9 * max(1.0, abs(start))
-            for j in inner[1:]:
-                if best is not None and j >= best[1]:
-                    break
-                if fn(grid[j], z_grid[:, j]) * direction > value_tol:
-                    best = (c, int(j))
-                    break
-        return best
-
-    @staticmethod
-    def _locate(
-        checks: Sequence[Any], missed: tuple[int, int], grid: np.ndarray, dense: Any
-    ) -> tuple[float, str]:
-        c, j = missed
-        kind, fn, _ = checks[c]
-        a, b = float(grid[j - 1]), float(grid[j])
-        fa, fb = fn(a, dense(a)), fn(b, dense(b))
-        if fa == 0.0:
-            return a, kind
-        if fa * fb > 0.0:
-            raise MissedEventError(
-                f"a {kind} event between t = {a:.9g} and {b:.9g} could not be bracketed on the "
-                "dense output; lower rtol or raise check_per_step"
-            )
-        root = brentq(lambda s: fn(s, dense(s)), a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps)
-        return float(root), kind
 
     # -- the whole run -----------------------------------------------------------
     def run(
@@ -500,7 +535,8 @@ def _exit_plane(partition: Any, cell: int, next_cell: int) -> tuple[np.ndarray, 
             f"simulate_plan: cells {cell} and {next_cell} share no facet in the partition; "
             "the plan does not fit this FTS"
         )
-    normals, offsets = partition.facet_planes()
+    planes = partition.facet_planes()
+    normals, offsets = planes.normals, planes.offsets
     facet = int(hits[0])
     return np.array(normals[cell, facet], dtype=float), float(offsets[cell, facet])
 
@@ -531,7 +567,8 @@ def simulate_plan(
     ----------
     dyn : dynamics object
     fts : FTS
-        With ``laws``, ``partition`` (``neighbours``, ``facet_planes()``) and optionally
+        With ``laws``, ``partition`` (``neighbours``, ``facet_planes()`` with ``normals``
+        and ``offsets``) and optionally
         ``time_bounds``.
     plan : Plan
         With ``unroll(k)`` giving steps with ``cell``, ``next_cell``, ``transition``.
@@ -567,7 +604,8 @@ def simulate_plan(
     steps = list(plan.unroll(laps))
     if not steps:
         raise SimulationError("simulate_plan: the plan has no steps")
-    normals, offsets = partition.facet_planes()
+    planes = partition.facet_planes()
+    normals, offsets = planes.normals, planes.offsets
     first = int(steps[0].cell)
     y0 = coords.map(x0)
     outside = float(np.max(np.asarray(normals[first]) @ y0 - np.asarray(offsets[first])))

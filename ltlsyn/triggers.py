@@ -1,10 +1,11 @@
 """Event triggers of Section IV: when to send a new state sample.
 
 Between events the input is held, ``u(t) = γ(x_e(t_k))``.  Each trigger is a small
-frozen object whose :meth:`event_function` binds it to the latest sample
-``(t_k, x_k)`` and returns ``g(t, x_e)``: continuous, positive right after the
-sample, and zero at the event (the next sample is taken when ``g`` falls to 0),
-which is what ``scipy.integrate.solve_ivp`` locates as a terminal event.
+frozen object whose ``event_function`` binds it to the latest sample
+``(t_k, x_k)`` and returns an :class:`EventFunction` ``g(t, x_e)``: continuous,
+positive right after the sample, and zero at the event (the next sample is taken
+when ``g`` falls to 0), which is what ``scipy.integrate.solve_ivp`` locates as a
+terminal event.
 
 * :class:`DeltaTrigger` — eq. (E:event): ``g = ε1 − ‖δ(t)‖`` with
   ``δ(t) = Σ_i f_i(t, x_e)(γ_i(x_k) − γ_i(x_e(t)))`` and ``ε1 = (c1 c3)/(c2 c4) ε``.
@@ -57,13 +58,38 @@ __all__ = [
     "state_difference_trigger",
     "kappa_trigger",
     "state_difference_radius",
+    "radius_event",
     "kappa_bound",
 ]
 
-#: ``g(t, x_e) -> float``: positive after a sample, zero at the event.
-EventFunction = Callable[[float, np.ndarray], float]
-
 _STATE = StateCoordinates()
+
+
+@dataclass(frozen=True)
+class EventFunction:
+    """A trigger bound to a sample: ``g(t, x_e)``, positive after it, zero at the event.
+
+    Calling it gives one value (what solve_ivp's event location uses);
+    :meth:`values` evaluates many points at once (the simulator's re-check grid).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = EventFunction(lambda t, y: 1.0 - t, lambda ts, ys: 1.0 - ts)
+    >>> g(0.25, None), g.values(np.array([0.0, 2.0]), None).tolist()
+    (0.75, [1.0, -1.0])
+    """
+
+    scalar: Callable[[float, np.ndarray], float]
+    batch: Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+    def __call__(self, t: float, y: np.ndarray) -> float:
+        """``g(t, y)`` for one time and state."""
+        return self.scalar(t, y)
+
+    def values(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """``g`` at times ``t (N,)`` and states ``y (N, n)``."""
+        return np.asarray(self.batch(t, y), dtype=float)
 
 
 class Trigger(Protocol):
@@ -153,12 +179,18 @@ class DeltaTrigger:
         u_k = _input(law, np.asarray(x, dtype=float))
         threshold = self.threshold
         fields = coordinates.input_fields
+        fields_batch = coordinates.input_fields_batch
 
         def g(s: float, y: np.ndarray) -> float:
             delta = fields(dyn, s, y) @ (u_k - _input(law, y))
             return threshold - math.sqrt(float(delta @ delta))
 
-        return g
+        def batch(s: np.ndarray, y: np.ndarray) -> np.ndarray:
+            du = u_k[None, :] - np.asarray(law(y), dtype=float).reshape(len(y), -1)
+            delta = np.einsum("kij,kj->ki", fields_batch(dyn, s, y), du)
+            return threshold - np.linalg.norm(delta, axis=1)
+
+        return EventFunction(g, batch)
 
     def describe(self) -> str:
         """One line: kind and ε1."""
@@ -180,6 +212,29 @@ def state_difference_radius(beta: float, alpha: float, threshold: float) -> floa
     if denominator <= 0.0:
         return 0.0
     return beta * threshold / denominator
+
+
+def radius_event(radius: Callable[[float], float], x: Any) -> EventFunction:
+    """``g(s, y) = radius(s) − ‖y − x_k‖``: the event function of a state-difference bound.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = radius_event(lambda s: 0.5, np.zeros(2))
+    >>> g(0.0, np.array([0.3, 0.4]))
+    0.0
+    """
+    x_k = np.array(x, dtype=float)
+
+    def g(s: float, y: np.ndarray) -> float:
+        diff = y - x_k
+        return radius(s) - math.sqrt(float(diff @ diff))
+
+    def batch(s: np.ndarray, y: np.ndarray) -> np.ndarray:
+        radii = np.array([radius(v) for v in np.atleast_1d(s)])
+        return radii - np.linalg.norm(np.asarray(y) - x_k[None, :], axis=1)
+
+    return EventFunction(g, batch)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -249,14 +304,8 @@ class StateDifferenceTrigger:
         self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
     ) -> EventFunction:
         """Bind to the sample: ``g(s, y) = h(s) − ‖y − x_k‖``."""
-        x_k = np.array(x, dtype=float)
-        radius = self.radius_function(dyn, law, t, x_k, coordinates=coordinates)
-
-        def g(s: float, y: np.ndarray) -> float:
-            diff = y - x_k
-            return radius(s) - math.sqrt(float(diff @ diff))
-
-        return g
+        radius = self.radius_function(dyn, law, t, x, coordinates=coordinates)
+        return radius_event(radius, x)
 
     def describe(self) -> str:
         """One line: kind, ε1 and α."""
@@ -307,14 +356,7 @@ class KappaTrigger:
         self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
     ) -> EventFunction:
         """Bind to the sample: ``g(s, y) = ε1/κ − ‖y − x_k‖``."""
-        x_k = np.array(x, dtype=float)
-        radius = self.threshold / self.kappa
-
-        def g(s: float, y: np.ndarray) -> float:
-            diff = y - x_k
-            return radius - math.sqrt(float(diff @ diff))
-
-        return g
+        return radius_event(self.radius_function(dyn, law, t, x, coordinates=coordinates), x)
 
     def describe(self) -> str:
         """One line: kind, ε1 and κ."""
@@ -343,7 +385,7 @@ class PeriodicTrigger:
     ) -> EventFunction:
         """Bind to the sample time ``t``."""
         due = float(t) + self.period
-        return lambda s, y: due - s
+        return EventFunction(lambda s, y: due - s, lambda s, y: due - np.asarray(s, dtype=float))
 
     def describe(self) -> str:
         """One line: the period."""

@@ -21,7 +21,8 @@ tube in the full state is not what the argument gives.  What it does give
   must add ``l`` to its robustness margin (:attr:`LookaheadCoordinates.margin`).
 
 A coordinates object maps states to tube coordinates (:meth:`map`), gives the
-input fields ``g_i`` seen in those coordinates (:meth:`input_fields`), their
+input fields ``g_i`` seen in those coordinates (:meth:`input_fields`, and
+``input_fields_batch`` for many states at once), their
 Lipschitz constants (:meth:`input_field_lipschitz`) and the closed-loop matrix in
 tube coordinates (:meth:`closed_loop_matrix`), which is what the triggers and the
 Lyapunov constants need.
@@ -64,6 +65,10 @@ class StateCoordinates:
     def input_fields(self, dyn: Any, t: float, x: np.ndarray) -> np.ndarray:
         """``(n, m)`` matrix of the input fields ``f_i(t, x)`` (column ``i``)."""
         return np.asarray(dyn.f(t, x), dtype=float)
+
+    def input_fields_batch(self, dyn: Any, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``(N, n, m)``: :meth:`input_fields` at times ``t (N,)`` and states ``x (N, n)``."""
+        return np.array([np.asarray(dyn.f(s, y), dtype=float) for s, y in zip(t, x, strict=True)])
 
     def input_field_lipschitz(self, dyn: Any, lo: Any, hi: Any) -> tuple[float, ...]:
         """Lipschitz constants ``L_f^i`` of the input fields over the box ``[lo, hi]``."""
@@ -140,6 +145,17 @@ class LookaheadCoordinates:
     def input_fields(self, dyn: Any, t: float, x: np.ndarray) -> np.ndarray:
         """``(2, m)``: the input fields seen by ``p``, ``g_i = J_p(x) f_i(t, x)``."""
         return self.jacobian(x) @ np.asarray(dyn.f(t, x), dtype=float)
+
+    def input_fields_batch(self, dyn: Any, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``(N, 2, m)``: :meth:`input_fields` at times ``t (N,)`` and states ``x (N, 3)``."""
+        x = np.asarray(x, dtype=float)
+        l = self.lookahead  # noqa: E741 - the paper's symbol
+        jac = np.zeros((x.shape[0], 2, 3))
+        jac[:, 0, 0] = jac[:, 1, 1] = 1.0
+        jac[:, 0, 2] = -l * np.sin(x[:, 2])
+        jac[:, 1, 2] = l * np.cos(x[:, 2])
+        fields = np.array([np.asarray(dyn.f(s, y), dtype=float) for s, y in zip(t, x, strict=True)])
+        return jac @ fields
 
     def input_field_lipschitz(self, dyn: Any, lo: Any, hi: Any) -> tuple[float, ...]:
         """``(1, l)``: ``g_v = (cos θ, sin θ)`` and ``g_ω = l(−sin θ, cos θ)``.
