@@ -12,15 +12,51 @@ and those that must be false.  Thousands of cells share a handful of labels, so
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from ltlsyn.exceptions import AutomatonError
 
-__all__ = ["Cube", "Guard", "BuchiAutomaton"]
+__all__ = ["Cube", "Guard", "BuchiAutomaton", "label_of", "automaton_to_dot"]
+
+
+def label_of(letter: Iterable[str], *, where: str = "a letter") -> frozenset[str]:
+    """A letter (the atoms true at one step) as a ``frozenset`` of atom names.
+
+    Parameters
+    ----------
+    letter : iterable of str
+        The true atoms, e.g. ``{"r1_in"}``; an empty iterable means all false.
+    where : str
+        Names the letter in error messages, e.g. ``"letter 2 of the cycle"``.
+
+    Raises
+    ------
+    AutomatonError
+        ``letter`` is a single string (ambiguous: ``"ab"`` would be read as
+        ``{"a", "b"}``) or holds something other than strings.
+
+    Examples
+    --------
+    >>> sorted(label_of(["r1_in", "r2_near"]))
+    ['r1_in', 'r2_near']
+    """
+    if isinstance(letter, str):
+        raise AutomatonError(
+            f"{where} is the string {letter!r}; give a set of atom names such as {{{letter!r}}}"
+        )
+    try:
+        label = frozenset(letter)
+    except TypeError:
+        raise AutomatonError(
+            f"{where} is {type(letter).__name__}, not a set of atom names such as {{'r1_in'}}"
+        ) from None
+    bad = [a for a in label if not isinstance(a, str)]
+    if bad:
+        raise AutomatonError(f"{where} holds {bad[0]!r}, which is not an atom name (a string)")
+    return label
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -140,6 +176,12 @@ class BuchiAutomaton:
         acc = frozenset(int(q) for q in self.accepting)
         if any(not 0 <= q < n for q in acc):
             raise AutomatonError(f"automaton: an accepting state is outside 0..{n - 1}")
+        stray = set().union(*(g.atoms for g in guards)) - set(self.atoms)
+        if stray:
+            raise AutomatonError(
+                f"automaton: guards mention {sorted(stray)}, which are not in atoms "
+                f"{list(self.atoms)}; add them to atoms"
+            )
         src.flags.writeable = False
         dst.flags.writeable = False
         object.__setattr__(self, "sources", src)
@@ -181,7 +223,7 @@ class BuchiAutomaton:
         mask = self.edge_mask(label) & (self.sources == state)
         return np.unique(self.targets[mask])
 
-    def accepts_lasso(self, prefix: list[Any], cycle: list[Any]) -> bool:
+    def accepts_lasso(self, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]) -> bool:
         """Whether the ultimately periodic word ``prefix · cycle^ω`` is accepted.
 
         Each letter is a label (an iterable of true atoms).  Decided on the
@@ -191,7 +233,8 @@ class BuchiAutomaton:
         """
         if not cycle:
             raise AutomatonError("accepts_lasso: the cycle of a lasso word must not be empty")
-        word = [frozenset(w) for w in prefix] + [frozenset(w) for w in cycle]
+        word = [label_of(w, where=f"letter {i} of the prefix") for i, w in enumerate(prefix)]
+        word += [label_of(w, where=f"letter {i} of the cycle") for i, w in enumerate(cycle)]
         p, L = len(prefix), len(word)
 
         def nxt(i: int) -> int:
@@ -218,3 +261,40 @@ class BuchiAutomaton:
                     back.add(s)
                     stack.extend(succ[s])
         return False
+
+
+def _dot_text(text: str) -> str:
+    """A DOT double-quoted string."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def automaton_to_dot(aut: BuchiAutomaton) -> str:
+    """DOT text of an automaton: accepting states double-circled, guards on edges.
+
+    Render it with Graphviz, e.g. ``dot -Tsvg buchi.dot -o buchi.svg``.
+
+    Examples
+    --------
+    >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
+    ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos={"a"}),)),))
+    >>> print(automaton_to_dot(aut))  # doctest: +NORMALIZE_WHITESPACE
+    digraph buchi {
+      rankdir=LR;
+      node [shape=circle];
+      init [shape=point, label=""];
+      init -> 0;
+      0 [shape=doublecircle];
+      0 -> 0 [label="a"];
+    }
+    """
+    if not isinstance(aut, BuchiAutomaton):
+        raise AutomatonError(f"automaton_to_dot needs a BuchiAutomaton, not {type(aut).__name__}")
+    lines = ["digraph buchi {", "  rankdir=LR;"]
+    if aut.formula:
+        lines.append(f"  label={_dot_text(aut.formula)}; labelloc=t;")
+    lines += ["  node [shape=circle];", '  init [shape=point, label=""];', f"  init -> {aut.initial};"]
+    lines += [f"  {q} [shape=doublecircle];" for q in sorted(aut.accepting)]
+    for src, dst, guard in zip(aut.sources, aut.targets, aut.guards, strict=True):
+        lines.append(f"  {src} -> {dst} [label={_dot_text(str(guard))}];")
+    lines.append("}")
+    return "\n".join(lines)

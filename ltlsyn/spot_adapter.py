@@ -1,0 +1,638 @@
+"""Every call into Spot (``import spot``) lives here; nothing else in ltlsyn imports it.
+
+The adapter speaks Spot on one side and plain ltlsyn data on the other:
+
+* formula text → :class:`ParsedLtl` (Spot's canonical text, its negation normal
+  form, its atoms by polarity), with the checks the paper's logic needs (no ``X``:
+  the logic is over continuous time; no PSL/SERE; a size limit);
+* renaming of NNF literals by polarity (:func:`substitute_literals`), the
+  mechanical step of the ε-robust formula;
+* formula → :class:`~ltlsyn.automaton.BuchiAutomaton` with state-based Büchi
+  acceptance (:func:`translate`), HOA text → automaton (:func:`load_hoa`);
+* word acceptance, equivalence, emptiness of an intersection and stutter
+  invariance, decided by Spot (:func:`accepts_word`, :func:`are_equivalent`,
+  :func:`hoa_intersects`, :func:`is_stutter_invariant`).
+
+Spot's exceptions never escape: they are re-raised as :mod:`ltlsyn.exceptions`
+classes.  All Spot objects share one BDD dictionary (:data:`_DICT`).
+
+Limits: a formula may have at most :data:`MAX_FORMULA_CHARS` characters, and its
+syntax tree, counted after rewriting into negation normal form (one node per
+operator or atom occurrence), at most :data:`MAX_FORMULA_NODES` nodes; above them
+:class:`~ltlsyn.exceptions.FormulaTooLargeError` is raised before Spot's
+translator runs.  The limits bound the input, not the translator's worst case,
+which is exponential (a conjunction of four fairness implications
+``GF p -> GF q`` already takes seconds).
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any
+
+import spot
+from spot import buddy
+
+from ltlsyn.automaton import BuchiAutomaton, Cube, Guard, automaton_to_dot, label_of
+from ltlsyn.exceptions import (
+    AutomatonError,
+    FormulaError,
+    FormulaSyntaxError,
+    FormulaTooLargeError,
+    FormulaTypeError,
+    LtlsynError,
+    UnsupportedOperatorError,
+)
+
+if TYPE_CHECKING:
+    from ltlsyn.formula import Formula
+    from ltlsyn.robust import RobustFormula
+
+__all__ = [
+    "MAX_FORMULA_CHARS",
+    "MAX_FORMULA_NODES",
+    "TRANSLATION_OPTIONS",
+    "ParsedLtl",
+    "SpotCheck",
+    "parse_ltl",
+    "substitute_literals",
+    "translate",
+    "load_hoa",
+    "automaton_to_dot",
+    "accepts_word",
+    "are_equivalent",
+    "hoa_intersects",
+    "is_stutter_invariant",
+]
+
+#: Longest formula text accepted (characters).
+MAX_FORMULA_CHARS = 10_000
+#: Largest formula accepted: nodes of its syntax tree in negation normal form.
+MAX_FORMULA_NODES = 500
+#: Options of Spot's translator: Büchi, state-based acceptance, small, high effort.
+TRANSLATION_OPTIONS = ("Buchi", "sbacc", "small", "high")
+
+_DICT = spot.make_bdd_dict()
+
+# Spot's operator names (formula.kindstr()) of the LTL we accept.
+_LTL_KINDS = frozenset(
+    {"tt", "ff", "ap", "Not", "And", "Or", "Implies", "Equiv", "Xor", "U", "R", "W", "M", "F", "G"}
+)
+_NEXT_KINDS = frozenset({"X", "strong_X"})
+_ACCEPTED_SYNTAX = "F G U R W M ! & | -> <-> xor true false"
+
+
+@contextmanager
+def _spot_errors(what: str, error: type[LtlsynError] = AutomatonError) -> Iterator[None]:
+    """Re-raise anything Spot throws while doing ``what`` as ``error``."""
+    try:
+        yield
+    except LtlsynError:
+        raise
+    except Exception as exc:  # Spot raises RuntimeError, SyntaxError, ValueError, ...
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise error(f"Spot failed while {what}: {detail}") from exc
+
+
+# --------------------------------------------------------------------------- formulas
+
+
+@dataclass(frozen=True, kw_only=True)
+class ParsedLtl:
+    """A formula parsed and checked by Spot (the result of :func:`parse_ltl`).
+
+    Parameters
+    ----------
+    text : str
+        Spot's canonical text of the formula.
+    nnf : str
+        Spot's text of its negation normal form: ``!`` on atoms only, and
+        ``& | U R W M F G true false`` (``-> <-> xor`` are expanded).
+    atoms : frozenset of str
+        The atomic propositions of the NNF.
+    positive, negative : frozenset of str
+        Atoms with an occurrence outside / directly under a ``!`` in the NNF.
+    n_nodes : int
+        Syntax-tree nodes (the larger of the formula's and its NNF's).
+    """
+
+    text: str
+    nnf: str
+    atoms: frozenset[str]
+    positive: frozenset[str]
+    negative: frozenset[str]
+    n_nodes: int
+
+
+def _fold(f: Any, combine: Callable[[Any, list[Any]], Any]) -> Any:
+    """Bottom-up fold over a Spot formula's DAG: iterative, shared subformulas once."""
+    memo: dict[int, Any] = {}
+    stack = [(f, False)]
+    while stack:
+        g, expanded = stack.pop()
+        if g.id() in memo:
+            continue
+        if expanded:
+            memo[g.id()] = combine(g, [memo[c.id()] for c in g])
+        else:
+            stack.append((g, True))
+            stack.extend((c, False) for c in g)
+    return memo[f.id()]
+
+
+def _tree_size(f: Any) -> int:
+    """Nodes of a Spot formula's syntax tree, shared subformulas counted at each use."""
+    return _fold(f, lambda g, sizes: 1 + sum(sizes))
+
+
+def _check_operator(g: Any, _: list[Any]) -> None:
+    """Reject ``X`` and anything that is not LTL, naming the subformula."""
+    kind = g.kindstr()
+    if kind in _NEXT_KINDS:
+        raise UnsupportedOperatorError(
+            f"the next operator X (in subformula '{g}') is not supported: the paper's "
+            "logic is over continuous time, where 'the next instant' does not exist, so "
+            "formulas must be stutter-invariant. Rephrase with U, F or G, e.g. 'F a' or "
+            "'b U a' instead of 'X a' (bounded operators such as F[1..3] are rewritten "
+            "with X and are rejected too)"
+        )
+    if kind not in _LTL_KINDS:
+        raise UnsupportedOperatorError(
+            f"the PSL/SERE construct '{g}' ({kind}) is not supported: write plain LTL "
+            f"with {_ACCEPTED_SYNTAX}"
+        )
+
+
+def _syntax_error(text: str, report: str) -> FormulaSyntaxError:
+    """Turn Spot's formatted parse errors into one error with a position."""
+    position: int | None = None
+    width = 1
+    reasons: list[str] = []
+    for block in report.split("\n\n"):
+        lines = block.split("\n")
+        if len(lines) < 3 or not lines[0].startswith(">>> "):
+            continue
+        caret = lines[1]
+        if position is None and "^" in caret:
+            position = caret.index("^") - 4
+            width = caret.count("^")
+        reasons.append(" ".join(" ".join(lines[2:]).split()).removeprefix("syntax error, "))
+    where = ""
+    if position is not None:
+        position = min(max(position, 0), len(text))
+        snippet = text[position : position + width]
+        near = f"near {snippet!r}" if snippet.strip() else "at the end"
+        where = f" at position {position} ({near})"
+    reason = "; ".join(dict.fromkeys(r for r in reasons if r)) or "not a formula"
+    return FormulaSyntaxError(
+        f"syntax error in formula {text!r}{where}: {reason}. Use Spot's LTL syntax: "
+        f"{_ACCEPTED_SYNTAX}, atoms are region names",
+        text=text,
+        position=position,
+    )
+
+
+def _parse_spot(text: Any, *, check_operators: bool = True) -> Any:
+    """Parse ``text`` with Spot's infix parser (never the LBT prefix fallback)."""
+    if not isinstance(text, str):
+        raise FormulaTypeError(
+            f"a formula must be a string such as 'F r1 & G !r2', not {type(text).__name__}"
+        )
+    if not text.strip():
+        raise FormulaSyntaxError(
+            "the formula is empty; write an LTL formula over region names, e.g. 'F r1'",
+            text=text,
+            position=0,
+        )
+    if len(text) > MAX_FORMULA_CHARS:
+        raise FormulaTooLargeError(
+            f"the formula has {len(text)} characters, more than the limit of "
+            f"{MAX_FORMULA_CHARS}; split the specification or simplify it"
+        )
+    one_line = text.replace("\n", " ").replace("\r", " ")  # keeps offsets, one-line report
+    with _spot_errors(f"parsing {text!r}", FormulaSyntaxError):
+        parsed = spot.parse_infix_psl(one_line)
+        if parsed.errors:
+            report = spot.ostringstream()
+            parsed.format_errors(report)
+            raise _syntax_error(text, report.str())
+        f = parsed.f
+    if check_operators:
+        _fold(f, _check_operator)
+    return f
+
+
+def _literal_atoms(g: Any, kids: list[tuple[set[str], set[str]]]) -> tuple[set[str], set[str]]:
+    """(positive, negative) atoms of an NNF subformula."""
+    if g.kindstr() == "ap":
+        return {g.ap_name()}, set()
+    if g.kindstr() == "Not":
+        return set(), {g[0].ap_name()}
+    return set().union(*(k[0] for k in kids)), set().union(*(k[1] for k in kids))
+
+
+def parse_ltl(text: str) -> ParsedLtl:
+    """Parse LTL text with Spot and check it against the paper's logic.
+
+    Parameters
+    ----------
+    text : str
+        A formula in Spot's syntax (``F G U R W M ! & | -> <-> xor true false``).
+
+    Returns
+    -------
+    ParsedLtl
+        Canonical text, NNF text, atoms and their polarities in the NNF.
+
+    Raises
+    ------
+    FormulaTypeError
+        ``text`` is not a string.
+    FormulaSyntaxError
+        Empty text, or Spot cannot parse it (``.position`` is the offending offset).
+    UnsupportedOperatorError
+        The formula uses ``X`` or a PSL/SERE construct.
+    FormulaTooLargeError
+        Above :data:`MAX_FORMULA_CHARS` characters or :data:`MAX_FORMULA_NODES` nodes.
+
+    Examples
+    --------
+    >>> p = parse_ltl("!(a U b) & F a")
+    >>> p.nnf, sorted(p.positive), sorted(p.negative)
+    ('Fa & (!a R !b)', ['a'], ['a', 'b'])
+    """
+    f = _parse_spot(text)
+    with _spot_errors(f"rewriting {text!r} into negation normal form", FormulaError):
+        nnf = spot.negative_normal_form(f)
+        n_nodes = max(_tree_size(f), _tree_size(nnf))
+        if n_nodes > MAX_FORMULA_NODES:
+            raise FormulaTooLargeError(
+                f"the formula has {n_nodes} syntax-tree nodes (in negation normal form), "
+                f"more than the limit of {MAX_FORMULA_NODES} that keeps translation fast; "
+                "split the specification or avoid nesting <-> and xor, which double in NNF"
+            )
+        positive, negative = _fold(nnf, _literal_atoms)
+    return ParsedLtl(
+        text=str(f),
+        nnf=str(nnf),
+        atoms=frozenset(positive | negative),
+        positive=frozenset(positive),
+        negative=frozenset(negative),
+        n_nodes=n_nodes,
+    )
+
+
+def substitute_literals(
+    nnf: str, positive: Mapping[str, str], negative: Mapping[str, str]
+) -> str:
+    """Rename the atoms of an NNF formula by polarity; Spot's canonical text of the result.
+
+    Each occurrence of an atom ``p`` not under ``!`` becomes ``positive[p]``, each
+    ``!p`` becomes ``!negative[p]``.  This is the mechanical step of the paper's
+    construction of φ^ε (:func:`ltlsyn.robust.robustify` chooses the names).
+
+    Examples
+    --------
+    >>> substitute_literals("!b U a", {"a": "a_in"}, {"b": "b_near"})
+    '!b_near U a_in'
+    """
+    f = _parse_spot(nnf)
+
+    def rename(g: Any) -> Any:
+        kind = g.kindstr()
+        if kind == "ap":
+            return spot.formula.ap(positive[g.ap_name()])
+        if kind == "Not":
+            if g[0].kindstr() != "ap":
+                raise FormulaError(f"substitute_literals: '{nnf}' is not in negation normal form")
+            return spot.formula.Not(spot.formula.ap(negative[g[0].ap_name()]))
+        return g.map(rename)
+
+    try:
+        return str(rename(f))
+    except KeyError as exc:
+        raise FormulaError(
+            f"substitute_literals: no new name for atom {exc.args[0]!r} of '{nnf}'"
+        ) from None
+
+
+# --------------------------------------------------------------------------- automata
+
+
+@dataclass(frozen=True, kw_only=True)
+class SpotCheck:
+    """Result of :func:`hoa_intersects`.
+
+    Parameters
+    ----------
+    nonempty : bool
+        Whether the two languages intersect.
+    seconds : float
+        Wall time of Spot's on-the-fly product and emptiness check only (parsing
+        the HOA texts excluded).
+    """
+
+    nonempty: bool
+    seconds: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.nonempty, bool) or not self.seconds >= 0.0:
+            raise AutomatonError(
+                f"SpotCheck needs a bool and a time >= 0, got {self.nonempty!r}, {self.seconds!r}"
+            )
+
+
+def _formula_text(formula: Any) -> str:
+    """The Spot text of a ``str``, :class:`Formula` or :class:`RobustFormula`."""
+    if isinstance(formula, str):
+        return parse_ltl(formula).text
+    text = getattr(formula, "text", None)
+    if not isinstance(text, str) or isinstance(formula, BuchiAutomaton):
+        raise FormulaTypeError(
+            "expected formula text, a Formula (ltlsyn.formula.parse) or a RobustFormula "
+            f"(ltlsyn.robust.robustify), not {type(formula).__name__}"
+        )
+    return text
+
+
+@lru_cache(maxsize=256)
+def _translate_text(text: str) -> Any:
+    """Spot's state-based Büchi automaton of checked formula text (cached, never mutated)."""
+    with _spot_errors(f"translating {text!r}"):
+        aut = spot.translate(spot.formula(text), *TRANSLATION_OPTIONS, dict=_DICT)
+        aut.set_name(text)
+    return aut
+
+
+def _guard_of_formula(f: Any) -> Guard:
+    """A Boolean formula in sum-of-products form (Spot's ``bdd_to_formula``) → Guard."""
+    kind = f.kindstr()
+    if kind == "ff":
+        return Guard(cubes=())
+    terms = list(f) if kind == "Or" else [f]
+    cubes = []
+    for term in terms:
+        lits = list(term) if term.kindstr() == "And" else [term]
+        pos: set[str] = set()
+        neg: set[str] = set()
+        for lit in lits:
+            if lit.kindstr() == "ap":
+                pos.add(lit.ap_name())
+            elif lit.kindstr() == "Not" and lit[0].kindstr() == "ap":
+                neg.add(lit[0].ap_name())
+            elif lit.kindstr() != "tt":
+                raise AutomatonError(f"edge guard '{f}' is not a sum of products of literals")
+        cubes.append(Cube(pos=frozenset(pos), neg=frozenset(neg)))
+    return Guard(cubes=tuple(cubes))
+
+
+def _as_sba(aut: Any) -> Any:
+    """The automaton itself if it is state-based Büchi, else Spot's conversion."""
+    if not aut.is_existential():
+        raise AutomatonError(
+            "the automaton has universal (alternating) edges; give a nondeterministic one"
+        )
+    if aut.acc().is_buchi() and aut.prop_state_acc().is_true():
+        return aut
+    return spot.postprocess(aut, "Buchi", "sbacc", "any", "low")
+
+
+def _from_spot(aut: Any, *, formula: str = "") -> BuchiAutomaton:
+    """Spot automaton → our :class:`BuchiAutomaton` (state-based Büchi)."""
+    with _spot_errors("reading the automaton Spot produced"):
+        aut = _as_sba(aut)
+        bdict = aut.get_dict()
+        guards: dict[int, Guard] = {}
+        sources, targets, edge_guards = [], [], []
+        for s in range(aut.num_states()):
+            for e in aut.out(s):
+                if e.cond == buddy.bddfalse:
+                    continue
+                key = e.cond.id()
+                if key not in guards:
+                    guards[key] = _guard_of_formula(spot.bdd_to_formula(e.cond, bdict))
+                sources.append(s)
+                targets.append(e.dst)
+                edge_guards.append(guards[key])
+        accepting = frozenset(s for s in range(aut.num_states()) if aut.state_is_accepting(s))
+        return BuchiAutomaton(
+            atoms=tuple(p.ap_name() for p in aut.ap()),
+            n_states=aut.num_states(),
+            initial=aut.get_init_state_number(),
+            accepting=accepting,
+            sources=sources,
+            targets=targets,
+            guards=tuple(edge_guards),
+            hoa=aut.to_str("hoa"),
+            formula=formula,
+        )
+
+
+def translate(formula: str | Formula | RobustFormula) -> BuchiAutomaton:
+    """Büchi automaton with state-based acceptance of a formula, by Spot's translator.
+
+    For synthesis pass the ε-robust formula φ^ε (:func:`ltlsyn.robust.robustify`):
+    a run of the product that satisfies it is what the paper's Problem "P:1" asks.
+
+    Parameters
+    ----------
+    formula : str, Formula or RobustFormula
+        Formula text (checked by :func:`parse_ltl`), or a parsed or robust formula.
+
+    Returns
+    -------
+    BuchiAutomaton
+        States, initial state, accepting states and edges with DNF guards over the
+        automaton's atoms; ``hoa`` holds Spot's HOA text, ``formula`` the formula.
+
+    Raises
+    ------
+    FormulaError
+        Bad formula text or type (see :func:`parse_ltl`).
+    AutomatonError
+        Spot failed to translate.
+
+    Examples
+    --------
+    >>> aut = translate("F r2 & (!r2 U r1) & G !r3")
+    >>> aut.n_states, sorted(aut.atoms), len(aut.accepting)
+    (3, ['r1', 'r2', 'r3'], 1)
+    >>> aut.accepts_lasso([{"r1"}], [{"r2"}])
+    True
+    """
+    text = _formula_text(formula)
+    return _from_spot(_translate_text(text), formula=text)
+
+
+def _parse_hoa(text: Any) -> Any:
+    """Parse HOA text (never a file name or a shell command, unlike ``spot.automaton``)."""
+    if not isinstance(text, str):
+        raise AutomatonError(f"HOA text must be a string, not {type(text).__name__}")
+    if not text.lstrip().startswith("HOA:"):
+        raise AutomatonError(
+            f"not HOA text (it should start with 'HOA: v1'): {text.strip()[:40]!r}"
+        )
+    options = spot.automaton_parser_options()
+    options.raise_errors = True
+    with _spot_errors("parsing HOA text"):
+        parser = spot.automaton_stream_parser(text, "<hoa>", options)
+        first = parser.parse(_DICT).aut
+        if first is None:
+            raise AutomatonError("the HOA text holds no automaton")
+        if parser.parse(_DICT).aut is not None:
+            raise AutomatonError("the HOA text holds more than one automaton; give one")
+    return first
+
+
+def load_hoa(text: str) -> BuchiAutomaton:
+    """Read an automaton back from HOA text.
+
+    An automaton with another acceptance condition is converted by Spot to state-based
+    Büchi (same language); alternating automata are rejected.  ``formula`` is empty.
+
+    Examples
+    --------
+    >>> aut = load_hoa(translate("G F a").hoa)
+    >>> aut.atoms, aut.accepts_lasso([], [{"a"}, set()]), aut.accepts_lasso([{"a"}], [set()])
+    (('a',), True, False)
+    """
+    return _from_spot(_parse_hoa(text))
+
+
+_SPOT_OF_OURS: weakref.WeakKeyDictionary[BuchiAutomaton, Any] = weakref.WeakKeyDictionary()
+
+
+def _bdd_of_guard(guard: Guard, aut: Any) -> Any:
+    cond = buddy.bddfalse
+    for cube in guard.cubes:
+        term = buddy.bddtrue
+        for a in cube.pos:
+            term &= buddy.bdd_ithvar(aut.register_ap(a))
+        for a in cube.neg:
+            term &= buddy.bdd_nithvar(aut.register_ap(a))
+        cond |= term
+    return cond
+
+
+def _to_spot(aut: BuchiAutomaton) -> Any:
+    """Our automaton → a Spot automaton built from OUR data (states, edges, guards)."""
+    hit = _SPOT_OF_OURS.get(aut)
+    if hit is not None:
+        return hit
+    with _spot_errors("building a Spot automaton from a BuchiAutomaton"):
+        out = spot.make_twa_graph(_DICT)
+        for a in aut.atoms:
+            out.register_ap(a)
+        out.new_states(aut.n_states)
+        out.set_init_state(aut.initial)
+        out.set_buchi()
+        out.prop_state_acc(True)
+        for src, dst, guard in zip(aut.sources, aut.targets, aut.guards, strict=True):
+            mark = [0] if int(src) in aut.accepting else []
+            out.new_edge(int(src), int(dst), _bdd_of_guard(guard, out), mark)
+    _SPOT_OF_OURS[aut] = out
+    return out
+
+
+def _spot_automaton(obj: Any) -> Any:
+    """Spot automaton of a BuchiAutomaton (from our data) or of a formula."""
+    if isinstance(obj, BuchiAutomaton):
+        return _to_spot(obj)
+    return _translate_text(_formula_text(obj))
+
+
+def _letter_bdd(letter: frozenset[str], atoms: Sequence[tuple[str, int]]) -> Any:
+    cond = buddy.bddtrue
+    for name, var in atoms:
+        cond &= buddy.bdd_ithvar(var) if name in letter else buddy.bdd_nithvar(var)
+    return cond
+
+
+def accepts_word(
+    formula_or_aut: str | Formula | RobustFormula | BuchiAutomaton,
+    prefix: Sequence[Iterable[str]],
+    cycle: Sequence[Iterable[str]],
+) -> bool:
+    """Whether Spot accepts the ultimately periodic word ``prefix · cycle^ω``.
+
+    Each letter is the set of atoms true at that step (atoms left out are false;
+    atoms the automaton does not know are ignored).  Spot builds the word's
+    automaton and checks that its product with the automaton is non-empty.  A
+    :class:`BuchiAutomaton` is rebuilt in Spot from its own states, edges and
+    guards, so this checks our conversion too.
+
+    Examples
+    --------
+    >>> accepts_word("a U b", [{"a"}, {"a"}], [{"b"}]), accepts_word("a U b", [], [{"a"}])
+    (True, False)
+    """
+    prefix_labels = [label_of(w, where=f"letter {i} of the prefix") for i, w in enumerate(prefix)]
+    cycle_labels = [label_of(w, where=f"letter {i} of the cycle") for i, w in enumerate(cycle)]
+    if not cycle_labels:
+        raise AutomatonError("the cycle of a lasso word must hold at least one letter")
+    aut = _spot_automaton(formula_or_aut)
+    with _spot_errors("checking a word against an automaton"):
+        atoms = [(p.ap_name(), _DICT.varnum(p)) for p in aut.ap()]
+        word = spot.twa_word(_DICT)
+        for label in prefix_labels:
+            word.prefix.push_back(_letter_bdd(label, atoms))
+        for label in cycle_labels:
+            word.cycle.push_back(_letter_bdd(label, atoms))
+        return bool(word.intersects(aut))
+
+
+def are_equivalent(
+    left: str | Formula | RobustFormula | BuchiAutomaton,
+    right: str | Formula | RobustFormula | BuchiAutomaton,
+) -> bool:
+    """Whether two formulas or automata have the same language (Spot decides).
+
+    Examples
+    --------
+    >>> are_equivalent("a W b", "(a U b) | G a"), are_equivalent(translate("F a"), "G a")
+    (True, False)
+    """
+    a, b = _spot_automaton(left), _spot_automaton(right)
+    with _spot_errors("comparing two languages"):
+        return bool(spot.are_equivalent(a, b))
+
+
+def hoa_intersects(hoa_a: str, hoa_b: str) -> SpotCheck:
+    """Whether two automata given as HOA text accept a common word.
+
+    Only Spot's product and emptiness check are timed, not the parsing.
+
+    Examples
+    --------
+    >>> hoa_intersects(translate("F a").hoa, translate("G !a").hoa).nonempty
+    False
+    """
+    a, b = _parse_hoa(hoa_a), _parse_hoa(hoa_b)
+    with _spot_errors("intersecting two automata"):
+        start = time.perf_counter()
+        nonempty = bool(a.intersects(b))
+        seconds = time.perf_counter() - start
+    return SpotCheck(nonempty=nonempty, seconds=seconds)
+
+
+def is_stutter_invariant(formula: str) -> bool:
+    """Whether the language of an LTL formula is stutter-invariant (Spot's check).
+
+    ``X`` is allowed here: this is how one asks whether a formula with ``X`` could
+    be rephrased without it.
+
+    Examples
+    --------
+    >>> is_stutter_invariant("X a"), is_stutter_invariant("F(a & X !a)")
+    (False, True)
+    """
+    f = _parse_spot(formula, check_operators=False)
+    if not f.is_ltl_formula():
+        raise UnsupportedOperatorError(f"'{f}' is not LTL (PSL/SERE); write plain LTL")
+    with _spot_errors(f"checking stutter invariance of {formula!r}", FormulaError):
+        return bool(spot.is_stutter_invariant(f))
