@@ -197,7 +197,9 @@ def _syntax_error(text: str, report: str) -> FormulaSyntaxError:
     )
 
 
-def _parse_spot(text: Any, *, check_operators: bool = True) -> Any:
+def _parse_spot(
+    text: Any, *, check_operators: bool = True, max_chars: int | None = MAX_FORMULA_CHARS
+) -> Any:
     """Parse ``text`` with Spot's infix parser (never the LBT prefix fallback)."""
     if not isinstance(text, str):
         raise FormulaTypeError(
@@ -209,7 +211,7 @@ def _parse_spot(text: Any, *, check_operators: bool = True) -> Any:
             text=text,
             position=0,
         )
-    if len(text) > MAX_FORMULA_CHARS:
+    if max_chars is not None and len(text) > max_chars:
         raise FormulaTooLargeError(
             f"the formula has {len(text)} characters, more than the limit of "
             f"{MAX_FORMULA_CHARS}; split the specification or simplify it"
@@ -301,7 +303,7 @@ def substitute_literals(
     >>> substitute_literals("!b U a", {"a": "a_in"}, {"b": "b_near"})
     '!b_near U a_in'
     """
-    f = _parse_spot(nnf)
+    f = _parse_spot(nnf, max_chars=None)
 
     def rename(g: Any) -> Any:
         kind = g.kindstr()
@@ -364,7 +366,8 @@ def _formula_text(formula: Any) -> str:
 def _translate_text(text: str) -> Any:
     """Spot's state-based Büchi automaton of checked formula text (cached, never mutated)."""
     with _spot_errors(f"translating {text!r}"):
-        aut = spot.translate(spot.formula(text), *TRANSLATION_OPTIONS, dict=_DICT)
+        f = _parse_spot(text, max_chars=None)
+        aut = spot.translate(f, *TRANSLATION_OPTIONS, dict=_DICT)
         aut.set_name(text)
     return aut
 
