@@ -51,6 +51,7 @@ __all__ = [
     "GrowthBounds",
     "growth_bounds",
     "delay_tolerant_radius",
+    "absorbable_delay",
     "DelayTolerantTrigger",
 ]
 
@@ -161,9 +162,9 @@ def lambert_time(eps_bar: float, l: float, p: float) -> float:  # noqa: E741 - p
     eps_bar = _nonnegative(eps_bar, "eps_bar", where)
     l = _nonnegative(l, "l", where)  # noqa: E741
     p = _nonnegative(p, "p", where, positive=True)
-    if l == 0.0:
-        return eps_bar / p
-    return float(lambertw(l * eps_bar / p).real) / l
+    # W(y)/l with y = l ε̄/p, written as (ε̄/p)·e^{−W(y)} (W(y) e^{W(y)} = y) so that a
+    # tiny l does not lose precision; l = 0 gives ε̄/p
+    return eps_bar / p * math.exp(-float(lambertw(l * eps_bar / p).real))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -224,10 +225,8 @@ def delay_bound(h: float, l: float, p_m: float, *, eps_bar_m: float | None = Non
     )
     if eps_bar_m < h:
         raise TriggerError(f"{where}: eps_bar_m = {eps_bar_m} must be ≥ h = {h}")
-    if l == 0.0:
-        bound = h / p_m
-    else:
-        bound = float(lambertw(l * eps_bar_m / p_m).real) / (l * eps_bar_m) * h
+    # W(y)/(l ε̄_m)·h with y = l ε̄_m/p_m equals (h/p_m)·e^{−W(y)}: stable for small l
+    bound = h / p_m * math.exp(-float(lambertw(l * eps_bar_m / p_m).real))
     return DelayBound(
         bound=bound, h=h, l=l, p_m=p_m, eps_bar_m=eps_bar_m, w_tilde=lambert_time(h, l, p_m)
     )
@@ -322,9 +321,29 @@ def delay_tolerant_radius(h: float, l: float, p: float, max_delay: float) -> flo
     >>> round(delay_tolerant_radius(0.1, 0.0, 1.0, 0.02), 12)
     0.08
     """
-    if l == 0.0:
-        return h - p * max_delay
-    return (h + p / l) * math.exp(-l * max_delay) - p / l
+    # (h + p/l) e^{−lΔ} − p/l = h e^{−lΔ} − p Δ (1 − e^{−lΔ})/(lΔ), stable for small l
+    return h * math.exp(-l * max_delay) - p * max_delay * _one_minus_exp_ratio(l * max_delay)
+
+
+def _one_minus_exp_ratio(x: float) -> float:
+    """``(1 − e^{−x})/x`` for ``x ≥ 0`` (1 at 0), without cancellation."""
+    if x < 1e-8:
+        return 1.0 - 0.5 * x
+    return -math.expm1(-x) / x
+
+
+def absorbable_delay(h: float, l: float, p: float) -> float:  # noqa: E741 - paper's symbol
+    """``ln(1 + l h/p)/l`` (``h/p`` if ``l = 0``): least time for ``ż ≤ l z + p`` to reach ``h``.
+
+    A :class:`DelayTolerantTrigger` absorbs every per-sample delay up to half of it.
+
+    Examples
+    --------
+    >>> absorbable_delay(0.1, 0.0, 2.0)
+    0.05
+    """
+    y = l * h / p
+    return h / p * (math.log1p(y) / y if y > 1e-12 else 1.0 - 0.5 * y)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -379,7 +398,7 @@ class DelayTolerantTrigger:
         l, p, delay = self.growth.l, self.growth.p, self.max_delay  # noqa: E741
         start = delay_tolerant_radius(radius(t), l, p, delay)
         if start <= 0.0:
-            limit = math.log1p(l * radius(t) / p) / l if l > 0 else radius(t) / p
+            limit = absorbable_delay(radius(t), l, p)
             raise TriggerError(
                 f"DelayTolerantTrigger: max_delay = {delay:.4g} cannot be absorbed at t = {t:.6g}, "
                 f"x = {x_k.tolist()}: the radius h = {radius(t):.4g} is reached within "

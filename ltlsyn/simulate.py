@@ -327,7 +327,7 @@ class _Engine:
                 f"{sol.message}; lower rtol/atol or check the dynamics"
             )
         if sol.t.size > 2:  # the last step may be cut short by an event or t_stop
-            self.last_step = float(sol.t[-2] - sol.t[-3]) if sol.t.size > 3 else None
+            self.last_step = float(sol.t[-2] - sol.t[-3])
         t_end, kind = float(sol.t[-1]), "stop"
         if sol.status == 1:
             hits = [(float(te[0]), i) for i, te in enumerate(sol.t_events) if te.size]

@@ -11,9 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from hypothesis import assume
 from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 from scipy.linalg import solve_continuous_lyapunov
 
 from abstraction.bounds import LipschitzBounds
@@ -51,10 +49,6 @@ class LinearCase:
     constants: LyapunovConstants
 
 
-def _matrix(shape, bound=1.0):
-    return arrays(np.float64, shape, elements=st.floats(-bound, bound, allow_nan=False))
-
-
 @st.composite
 def stable_linear(draw, *, nonlinear=False):
     """ẋ = Ax + Bu (+ β tanh(x)), u = Kx with A + BK Hurwitz, and provable constants.
@@ -62,25 +56,28 @@ def stable_linear(draw, *, nonlinear=False):
     Linear: the Lyapunov constants of A + BK.  Nonlinear: with the same P (Q = I),
     V̇ ≤ −(1 − 2‖P‖β)‖e‖² + 2‖P‖‖e‖‖δ‖ because tanh is 1-Lipschitz, so
     c3 = 1 − 2‖P‖β (> 0 by construction) keeps Proposition "pr:e" a theorem.
+    The matrices come from a drawn seed (cheap to generate, reproducible).
     """
     n = draw(st.integers(2, 3))
     m = draw(st.integers(1, 2))
-    M = draw(_matrix((n, n)))
-    A = M - (np.max(np.linalg.eigvals(M).real) + draw(st.floats(0.3, 1.0))) * np.eye(n)
-    B = draw(_matrix((n, m)))
-    K = draw(_matrix((m, n)))
-    closed = A + B @ K
-    assume(np.max(np.linalg.eigvals(closed).real) < -0.2)
-    assume(np.linalg.norm(K @ np.eye(n), 2) > 0.05 and np.linalg.norm(B, 2) > 0.05)
-    x0 = draw(_matrix((n,), 2.0))
-    assume(0.5 < np.linalg.norm(x0))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    while True:
+        M = rng.uniform(-1, 1, (n, n))
+        A = M - (np.max(np.linalg.eigvals(M).real) + rng.uniform(0.3, 1.0)) * np.eye(n)
+        B = rng.uniform(-1, 1, (n, m))
+        K = rng.uniform(-1, 1, (m, n))
+        closed = A + B @ K
+        x0 = rng.uniform(-2, 2, n)
+        stable = np.max(np.linalg.eigvals(closed).real) < -0.2
+        if stable and min(np.linalg.norm(K), np.linalg.norm(B)) > 0.05 and np.linalg.norm(x0) > 0.5:
+            break
     P = solve_continuous_lyapunov(closed.T, -np.eye(n))
     P = 0.5 * (P + P.T)
     eig = np.linalg.eigvalsh(P)
     c3 = 1.0
     law = AffineLaw(K=K, k=np.zeros(m))
     if nonlinear:
-        beta = draw(st.floats(0.05, 0.45)) / (2.0 * eig[-1])
+        beta = rng.uniform(0.05, 0.45) / (2.0 * eig[-1])
         c3 = 1.0 - 2.0 * eig[-1] * beta
         a_norm = float(np.linalg.norm(A, 2))
         dyn = InputAffine(

@@ -41,9 +41,7 @@ def test_gain_bounds_the_error_of_a_forced_linear_system(case):
     def delta(t):
         return np.sign(np.sin(freq * t + 0.3)) / np.sqrt(n)  # ‖δ‖ = 1
 
-    sol = solve_ivp(
-        lambda t, e: A @ e + delta(t), (0, 10), np.zeros(n), max_step=0.02, rtol=1e-9
-    )
+    sol = solve_ivp(lambda t, e: A @ e + delta(t), (0, 10), np.zeros(n), max_step=0.02, rtol=1e-9)
     assert np.linalg.norm(sol.y, axis=0).max() <= c.gain * 1.0 + 1e-9
 
 
