@@ -1,0 +1,5 @@
+"""``python -m ltlsyn``: the same command line as the ``ltlsyn`` script."""
+
+from ltlsyn.cli import main
+
+raise SystemExit(main())
