@@ -55,7 +55,8 @@ def checked_array(
     if arr.ndim != len(shape) or any(
         s is not None and s != a for s, a in zip(shape, arr.shape, strict=True)
     ):
-        want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
+        parts = ["any" if s is None else str(s) for s in shape]
+        want = "(" + ", ".join(parts) + ("," if len(parts) == 1 else "") + ")"
         raise error(f"{what}: has shape {arr.shape}; expected {want}")
     if not np.isfinite(arr).all():
         raise error(f"{what}: holds NaN or infinity; give finite numbers")
