@@ -65,7 +65,7 @@ def test_ball_crossings_match_the_quadratic_formula(p0, v, c, r, n_grid):
     tl = timeline(line(p0, v), [g], np.linspace(0, 1, n_grid), speed=float(np.linalg.norm(v)))
     exact = ball_interval(p0, v, np.array(c), r)
     expected = [] if exact is None else [s for s in exact if 0 < s < 1]
-    # a crossing deeper than the tolerance (chord of a grazing line) is found; shallow ones may not be
+    # a crossing deeper than the tolerance is found; shallow (grazing) ones may not be
     if exact is not None:
         depth = r - np.linalg.norm(np.array(p0) + np.clip(np.mean(exact), 0, 1) * v - c)
         if (
