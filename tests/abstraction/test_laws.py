@@ -35,10 +35,13 @@ def richardson_jacobian(func, x, h=1e-3):
 
 
 def random_simplex(rng, n):
+    """A random, reasonably shaped simplex of size about 1–2 (edges ≥ 0.25)."""
     while True:
         V = rng.uniform(-2, 2, size=(n + 1, n))
         edges = V[1:] - V[0]
-        if abs(np.linalg.det(edges)) > 0.05 * np.prod(np.linalg.norm(edges, axis=1)):
+        pair = np.linalg.norm(V[:, None] - V[None], axis=2)[np.triu_indices(n + 1, 1)]
+        good = abs(np.linalg.det(edges)) > 0.05 * np.prod(np.linalg.norm(edges, axis=1))
+        if good and pair.min() >= 0.25:
             return V
 
 
@@ -153,17 +156,18 @@ def test_unicycle_law_makes_the_lookahead_point_follow_the_point_law(seed):
     uni = Unicycle(lookahead=lookahead, v_max=10.0, omega_max=10.0)
     law = UnicycleLaw(point_law=point_law, lookahead=lookahead)
     x0 = states_with_point_in_domain(rng, point_law, lookahead, 1)[0]
+    horizon = min(1.0, 1.0 / np.linalg.norm(point_law.K, 2))  # growth of w stays ≤ e
     sol = solve_ivp(
         lambda t, x: uni.rhs(t, x, law(x)),
-        (0.0, 1.0),
+        (0.0, horizon),
         x0,
         method="DOP853",
         rtol=1e-12,
         atol=1e-12,
         dense_output=True,
     )
-    h = 1e-4
-    for t in np.linspace(0.1, 0.9, 9):
+    h = 1e-4 * horizon
+    for t in np.linspace(0.1, 0.9, 9) * horizon:
         p_dot = (
             -uni.lookahead_point(sol.sol(t + 2 * h))
             + 8 * uni.lookahead_point(sol.sol(t + h))
