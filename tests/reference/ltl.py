@@ -18,7 +18,8 @@ and random lasso words, and rendering of a formula to Spot's syntax.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import itertools
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from hypothesis import strategies as st
@@ -182,25 +183,44 @@ def to_spot(f: Ltl) -> str:
     return f"(({to_spot(f.args[0])}) {f.op} ({to_spot(f.args[1])}))"
 
 
+def all_lassos(atoms: Sequence[str], *, max_prefix: int, max_cycle: int) -> Iterator[Lasso]:
+    """Every lasso over ``atoms`` with prefix length 0..max_prefix, cycle 1..max_cycle."""
+    alphabet = [
+        frozenset(c) for r in range(len(atoms) + 1) for c in itertools.combinations(atoms, r)
+    ]
+    for p, c in itertools.product(range(max_prefix + 1), range(1, max_cycle + 1)):
+        for prefix in itertools.product(alphabet, repeat=p):
+            for cycle in itertools.product(alphabet, repeat=c):
+                yield Lasso(prefix, cycle)
+
+
 # ---------------------------------------------------------------------------- strategies
 
 ATOMS = ("a", "b", "c")
 
 
 def formulas(
-    atoms: Sequence[str] = ATOMS, *, negation: bool = True, max_leaves: int = 10
+    atoms: Sequence[str] = ATOMS, *, negation: bool = True, max_depth: int = 4
 ) -> st.SearchStrategy[Ltl]:
-    """Random X-free formulas over ``atoms`` (without ``! -> <->`` if not ``negation``)."""
-    leaves = st.sampled_from([ap(a) for a in atoms]) | st.sampled_from([TRUE, FALSE])
+    """Random X-free formulas over ``atoms``, nested up to ``max_depth`` operators deep.
+
+    Without ``negation``, no ``!``, ``->`` or ``<->`` occurs.  Leaves are mostly atoms
+    (constants are rare: Spot folds them away).
+    """
+    leaves = [ap(a) for a in atoms] * 4 + [TRUE, FALSE]
     unaries = ("!", "F", "G") if negation else ("F", "G")
     binaries = BINARY if negation else ("&", "|", "U", "R", "W", "M")
 
-    def extend(sub: st.SearchStrategy[Ltl]) -> st.SearchStrategy[Ltl]:
-        return st.builds(unary, st.sampled_from(unaries), sub) | st.builds(
-            binary, st.sampled_from(binaries), sub, sub
-        )
+    @st.composite
+    def tree(draw: st.DrawFn, depth: int) -> Ltl:
+        if depth == 0 or draw(st.integers(0, 5)) == 0:
+            return draw(st.sampled_from(leaves))
+        if draw(st.integers(0, 2)) == 0:
+            return unary(draw(st.sampled_from(unaries)), draw(tree(depth - 1)))
+        op = draw(st.sampled_from(binaries))
+        return binary(op, draw(tree(depth - 1)), draw(tree(depth - 1)))
 
-    return st.recursive(leaves, extend, max_leaves=max_leaves)
+    return st.integers(min(2, max_depth), max_depth).flatmap(tree)
 
 
 def letters(atoms: Sequence[str] = ATOMS) -> st.SearchStrategy[frozenset[str]]:

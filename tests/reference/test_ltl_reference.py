@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -13,6 +11,7 @@ from tests.reference.ltl import (
     TRUE,
     Lasso,
     Ltl,
+    all_lassos,
     ap,
     binary,
     evaluate,
@@ -91,16 +90,7 @@ def test_hand_derived_cases(formula, prefix, cycle, expected):
     assert evaluate(formula, prefix, cycle) is expected
 
 
-def all_small_words():
-    """Every lasso over atoms {a, b} with prefix length 0..2 and cycle length 1..2."""
-    alphabet = [frozenset(s) for s in (NONE, A, B, AB)]
-    for p, c in itertools.product(range(3), range(1, 3)):
-        for prefix in itertools.product(alphabet, repeat=p):
-            for cycle in itertools.product(alphabet, repeat=c):
-                yield Lasso(prefix, cycle)
-
-
-SMALL_WORDS = list(all_small_words())
+SMALL_WORDS = list(all_lassos(("a", "b"), max_prefix=2, max_cycle=2))
 
 IDENTITIES = {
     "F a == true U a": (F(a), U(TRUE, a)),
