@@ -43,6 +43,7 @@ __all__ = [
     "parse_expression",
     "derivative",
     "to_text",
+    "variables",
     "compile_vector",
 ]
 
@@ -321,6 +322,25 @@ def parse_expression(text: object, *, n_states: int, where: str = "expression") 
     if not text.strip():
         raise ExpressionError(f'{where}: the expression is empty; write e.g. "0"')
     return _Parser(text, n_states, where).parse()
+
+
+def variables(expr: Expr) -> frozenset[str]:
+    """The variables an expression uses (``"t"``, ``"x1"``, …).
+
+    Examples
+    --------
+    >>> sorted(variables(parse_expression("x2 * sin(t)", n_states=2)))
+    ['t', 'x2']
+    """
+    if isinstance(expr, Var):
+        return frozenset({expr.name})
+    if isinstance(expr, Num):
+        return frozenset()
+    if isinstance(expr, Neg):
+        return variables(expr.arg)
+    if isinstance(expr, Call):
+        return frozenset().union(*(variables(a) for a in expr.args))
+    return variables(expr.left) | variables(expr.right)
 
 
 def to_text(expr: Expr) -> str:

@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from ltlsyn.exceptions import ModelError
 from ltlsyn.model import load_model, model_from_dict
+from ltlsyn.problem import problem_from_model
 
 CORPUS = sorted((Path(__file__).parent / "malformed").glob("*.toml"))
 
@@ -52,7 +53,7 @@ def test_malformed_model_gives_its_message(path):
     )
     expected = first[len("# expect: ") :]
     with pytest.raises(ModelError) as info:
-        load_model(path)
+        problem_from_model(load_model(path))
     message = str(info.value)
     assert expected in message
     assert str(path) in message  # the file is named

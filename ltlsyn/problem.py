@@ -1,0 +1,400 @@
+"""Planning problems as objects: what :func:`ltlsyn.pipeline.solve` works on.
+
+A :class:`Problem` holds the parsed formula and its ε-robust version, the
+workspace and the ORIGINAL regions (balls stay balls: the monitor reads them
+exactly), the dynamics, the initial state, an optional given global feedback
+(the paper's Example 1), and the options of the later stages.  Build one from a
+model file with :func:`problem_from_model`, or directly from objects.
+
+The robustness margin.  The plan guarantees the reference trajectory keeps the
+robust labels; the event trigger keeps the event-triggered trajectory within
+ε of the reference in the tube coordinates.  For the unicycle those are the
+look-ahead point's, and the robot's centre is within the look-ahead offset
+``l`` of that point, so regions are contracted and expanded by ``ε + l``
+(:attr:`Problem.margin`); for every other system by ε.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize
+
+from abstraction.bounds import InputBounds
+from abstraction.dynamics import Affine, InputAffine, Unicycle, single_integrator
+from abstraction.exceptions import AbstractionError
+from abstraction.laws import FunctionLaw
+from abstraction.regions import Ball, Polytope, box, chebyshev_radius, contract, expand
+from ltlsyn.exceptions import LtlsynError, ModelError
+from ltlsyn.expr import compile_vector, derivative, variables
+from ltlsyn.formula import Formula, parse
+from ltlsyn.model import (
+    AbstractionSpec,
+    DynamicsSpec,
+    LimitsSpec,
+    Model,
+    PlannerSpec,
+    RegionSpec,
+    SimulationSpec,
+    TriggerSpec,
+)
+from ltlsyn.robust import AtomKind, RobustFormula, robustify
+
+__all__ = ["Problem", "problem_from_model", "region_from_spec", "dynamics_from_spec"]
+
+Region = Polytope | Ball
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Problem:
+    """A planning problem: dynamics, workspace, regions, formula, ε and options.
+
+    Parameters
+    ----------
+    name : str
+    formula : Formula
+        The original formula (atoms = region names).
+    eps : float
+        The tolerance ε > 0.
+    workspace : Polytope
+    regions : mapping of str to Polytope or Ball
+        The original regions.
+    dyn : dynamics object (see :mod:`abstraction.dynamics`)
+    x0 : array_like
+        Initial state.
+    feedback : law, optional
+        A given global feedback; the problem is then verified and event-triggered
+        instead of synthesized.
+    abstraction, trigger, simulation, planner, limits : option specs
+        As in a model file (:mod:`ltlsyn.model`).
+    source : str, optional
+        The model file, for messages and reports.
+
+    Examples
+    --------
+    >>> from abstraction.dynamics import single_integrator
+    >>> from abstraction.regions import box
+    >>> from ltlsyn.formula import parse
+    >>> p = Problem(name="demo", formula=parse("F a", regions=["a"]), eps=0.1,
+    ...             workspace=box([[0, 4], [0, 4]]), regions={"a": box([[3, 4], [3, 4]])},
+    ...             dyn=single_integrator(2, 1.0), x0=[1.0, 1.0])
+    >>> p.robust.text, sorted(p.robust_regions())
+    ('Fa_in', ['a_in'])
+    """
+
+    name: str
+    formula: Formula
+    eps: float
+    workspace: Polytope
+    regions: Mapping[str, Region]
+    dyn: Any
+    x0: np.ndarray
+    feedback: Any = None
+    abstraction: AbstractionSpec = field(default_factory=AbstractionSpec)
+    trigger: TriggerSpec = field(default_factory=TriggerSpec)
+    simulation: SimulationSpec = field(default_factory=SimulationSpec)
+    planner: PlannerSpec = field(default_factory=PlannerSpec)
+    limits: LimitsSpec = field(default_factory=LimitsSpec)
+    source: str | None = None
+    robust: RobustFormula = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "regions", MappingProxyType(dict(self.regions)))
+        x0 = np.array(self.x0, dtype=float).reshape(-1)
+        if x0.size != self.dyn.n or not np.all(np.isfinite(x0)):
+            raise self.error(
+                "initial.state",
+                f"the initial state {x0.tolist()} must be {self.dyn.n} finite numbers",
+            )
+        x0.flags.writeable = False
+        object.__setattr__(self, "x0", x0)
+        if not (isinstance(self.eps, int | float) and np.isfinite(self.eps) and self.eps > 0):
+            raise self.error("spec.epsilon", f"epsilon = {self.eps!r} must be a number > 0")
+        unknown = sorted(self.formula.atoms - set(self.regions))
+        if unknown:
+            raise self.error("spec.formula", f"atoms {unknown} name no region")
+        for name, region in self.regions.items():
+            if region.n != self.workspace.n:
+                raise self.error(
+                    f"regions.{name}",
+                    f"region has dimension {region.n}, the workspace {self.workspace.n}",
+                )
+        object.__setattr__(self, "robust", robustify(self.formula))
+
+    def error(self, key: str, message: str) -> ModelError:
+        """A :class:`ModelError` about ``key`` of this problem's model."""
+        where = f"{self.source}: key '{key}'" if self.source else f"key '{key}'"
+        return ModelError(f"{where}: {message}", file=self.source, key=key)
+
+    @property
+    def lookahead(self) -> float:
+        """The unicycle's look-ahead offset (0 for other systems)."""
+        return float(self.dyn.lookahead) if isinstance(self.dyn, Unicycle) else 0.0
+
+    @property
+    def margin(self) -> float:
+        """Contraction/expansion margin of the abstraction: ε (+ the look-ahead offset)."""
+        return float(self.eps) + self.lookahead
+
+    def position(self, x: Any) -> np.ndarray:
+        """The position part of a state (the robot's centre for the unicycle)."""
+        return np.asarray(x, dtype=float)[..., : self.workspace.n]
+
+    def tube_position(self, x: Any) -> np.ndarray:
+        """The point whose cells the plan follows (the look-ahead point for the unicycle)."""
+        pos = self.position(x)
+        if isinstance(self.dyn, Unicycle):
+            theta = np.asarray(x, dtype=float)[..., 2]
+            return pos + self.lookahead * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        return pos
+
+    def robust_regions(self) -> dict[str, Polytope]:
+        """The regions of the robust atoms: contracted for ``p_in``, expanded for ``p_near``.
+
+        Raises
+        ------
+        ModelError
+            A region that must be entered is empty after contraction by the margin
+            (the message names the region, the margin and the region's radius).
+        """
+        sides = self.abstraction.ball_sides
+        out: dict[str, Polytope] = {}
+        for atom, info in self.robust.atoms.items():
+            region = self.regions[info.region]
+            try:
+                if info.kind is AtomKind.CONTRACTED:
+                    out[atom] = contract(region, self.margin, sides=sides, name=info.region)
+                else:
+                    out[atom] = expand(region, self.margin, sides=sides, name=info.region)
+            except AbstractionError as exc:
+                hint = ""
+                if self.lookahead:
+                    hint = f" (margin = ε {self.eps:g} + look-ahead {self.lookahead:g})"
+                raise self.error(
+                    f"regions.{info.region}", f"{exc}{hint}; lower spec.epsilon"
+                ) from None
+        return out
+
+    def contracted_workspace(self) -> Polytope:
+        """The workspace contracted by the margin (a plan never comes closer to its boundary)."""
+        try:
+            return contract(self.workspace, self.margin, name="workspace")
+        except AbstractionError as exc:
+            raise self.error("workspace", f"{exc}; lower spec.epsilon") from None
+
+    def check_geometry(self) -> None:
+        """Checks that need geometry; raise a :class:`ModelError` naming the key.
+
+        - every region meets the workspace;
+        - every region that must be entered has Chebyshev radius above the margin;
+        - the initial position lies in the workspace, not inside a region the
+          formula only avoids (an obstacle), and its tube point in the contracted
+          workspace (when the problem is synthesized).
+        """
+        ws = self.workspace
+        for name, region in self.regions.items():
+            if not _meets(region, ws):
+                raise self.error(
+                    f"regions.{name}",
+                    "the region lies outside the workspace; move it or grow the workspace",
+                )
+        for name in self.formula.positive_atoms:
+            radius = chebyshev_radius(self.regions[name])
+            if radius <= self.margin:
+                raise self.error(
+                    f"regions.{name}",
+                    f"the formula must enter {name}, but its radius {radius:g} is not larger "
+                    f"than the margin {self.margin:g} (ε = {self.eps:g}"
+                    + (f" + look-ahead {self.lookahead:g}" if self.lookahead else "")
+                    + "); lower spec.epsilon or enlarge the region",
+                )
+        pos = self.position(self.x0)
+        if not ws.contains(pos):
+            raise self.error(
+                "initial.state", f"the initial position {pos.tolist()} lies outside the workspace"
+            )
+        for name in sorted(self.formula.negative_atoms - self.formula.positive_atoms):
+            if _inside(self.regions[name], pos):
+                raise self.error(
+                    "initial.state",
+                    f"the initial position {pos.tolist()} lies inside {name}, which the formula "
+                    "only avoids; start elsewhere",
+                )
+        if self.feedback is None and not self.contracted_workspace().contains(
+            self.tube_position(self.x0)
+        ):
+            what = "look-ahead point" if self.lookahead else "position"
+            raise self.error(
+                "initial.state",
+                f"the initial {what} {self.tube_position(self.x0).tolist()} is within the margin "
+                f"{self.margin:g} of the workspace boundary; plans stay that far inside — "
+                "start further in",
+            )
+
+
+def _meets(region: Region, ws: Polytope) -> bool:
+    """Whether a region and the workspace share a point of positive measure (or, a ball, any)."""
+    if isinstance(region, Ball):
+        c = np.asarray(region.centre, dtype=float)
+        if ws.contains(c):
+            return True
+        # distance from the centre to the workspace: the projection is a small QP
+        res = minimize(
+            lambda y: float((y - c) @ (y - c)),
+            ws.chebyshev_centre,
+            jac=lambda y: 2 * (y - c),
+            constraints=[
+                {"type": "ineq", "fun": lambda y: ws.b - ws.A @ y, "jac": lambda y: -ws.A}
+            ],
+            method="SLSQP",
+            options={"ftol": 1e-14, "maxiter": 200},
+        )
+        return bool(np.sqrt(res.fun) < region.radius)
+    try:
+        Polytope(A=np.vstack([region.A, ws.A]), b=np.concatenate([region.b, ws.b]))
+    except AbstractionError:
+        return False
+    return True
+
+
+def _inside(region: Region, x: np.ndarray) -> bool:
+    if isinstance(region, Ball):
+        return bool(np.linalg.norm(x - np.asarray(region.centre)) <= region.radius)
+    return bool(region.contains(x))
+
+
+def region_from_spec(spec: RegionSpec, *, file: str | None = None) -> Region:
+    """The region object of a model's region entry (a ball stays a :class:`Ball`)."""
+    try:
+        if spec.kind == "ball":
+            return Ball(centre=spec.center, radius=spec.radius)
+        if spec.kind == "box":
+            return box(spec.bounds)
+        return Polytope(A=spec.A, b=spec.b)
+    except AbstractionError as exc:
+        where = f"{file}: key '{spec.key}'" if file else f"key '{spec.key}'"
+        raise ModelError(f"{where}: {exc}", file=file, key=spec.key) from None
+
+
+def _expression_dynamics(spec: DynamicsSpec) -> InputAffine:
+    """Input-affine dynamics from parsed expressions, with symbolic Jacobians."""
+    n, m = spec.n, spec.m
+    names = [f"x{i + 1}" for i in range(n)]
+    cols = [e for col in spec.f for e in col]  # spec.f[i][j]: component j of f_i
+    f0 = compile_vector(spec.f0, n_states=n)
+    fcols = compile_vector(cols, n_states=n)
+    jf0 = compile_vector([derivative(e, v) for e in spec.f0 for v in names], n_states=n)
+    jf = compile_vector([derivative(e, v) for e in cols for v in names], n_states=n)
+    uses_t = any("t" in variables(e) for e in (*spec.f0, *cols))
+    return InputAffine(
+        n=n,
+        m=m,
+        drift=f0,
+        input_field=lambda t, x: fcols(t, x).reshape(m, n).T,
+        drift_jacobian=lambda t, x: jf0(t, x).reshape(n, n),
+        input_jacobian=lambda t, x: jf(t, x).reshape(m, n, n),
+        time_invariant=not uses_t,
+        name="input-affine (model expressions)",
+    )
+
+
+def _expression_feedback(spec: DynamicsSpec, lo: Any, hi: Any) -> FunctionLaw:
+    """The given global feedback γ(x) from parsed expressions, with its symbolic Jacobian.
+
+    Its Lipschitz constants are estimated on the box ``[lo, hi]`` (the workspace's).
+    """
+    n, m = spec.n, spec.m
+    names = [f"x{i + 1}" for i in range(n)]
+    g = compile_vector(spec.feedback, n_states=n)
+    jg = compile_vector([derivative(e, v) for e in spec.feedback for v in names], n_states=n)
+    return FunctionLaw(
+        function=lambda x: g(0.0, x),
+        jacobian_function=lambda x: jg(0.0, x).reshape(m, n),
+        n=n,
+        m=m,
+        lo=lo,
+        hi=hi,
+        vectorized=True,
+        name="feedback (model expressions)",
+    )
+
+
+def dynamics_from_spec(spec: DynamicsSpec) -> Any:
+    """The dynamics object of a model's ``[dynamics]`` table (without the feedback)."""
+    if spec.kind == "single_integrator":
+        return single_integrator(spec.n, spec.u_max)
+    if spec.kind == "unicycle":
+        return Unicycle(lookahead=spec.lookahead, v_max=spec.v_max, omega_max=spec.omega_max)
+    if spec.kind == "affine":
+        if spec.u_box is not None:
+            lo, hi = zip(*spec.u_box, strict=True)
+            bounds = InputBounds.box(list(lo), list(hi))
+        else:
+            bounds = InputBounds(H=spec.u_polytope_A, h=spec.u_polytope_b)
+        return Affine(A=spec.A, B=spec.B, c=spec.c, input_bounds=bounds)
+    return _expression_dynamics(spec)
+
+
+def problem_from_model(model: Model) -> Problem:
+    """Build the :class:`Problem` of a validated model, with its geometric checks.
+
+    Raises
+    ------
+    ModelError
+        Any problem found, naming the file and the key.
+
+    Examples
+    --------
+    >>> from ltlsyn.model import load_model
+    >>> p = problem_from_model(load_model("models/paper_example1.toml"))
+    >>> p.robust.text, p.feedback is not None
+    ('FGr1_in', True)
+    """
+    file = model.file
+
+    def err(key: str, message: str) -> ModelError:
+        where = f"{file}: key '{key}'" if file else f"key '{key}'"
+        return ModelError(f"{where}: {message}", file=file, key=key)
+
+    workspace = region_from_spec(model.workspace, file=file)
+    regions = {r.name: region_from_spec(r, file=file) for r in model.regions}
+    try:
+        formula = parse(model.formula, regions=regions)
+    except LtlsynError as exc:
+        raise err("spec.formula", str(exc)) from None
+    feedback = None
+    try:
+        dyn = dynamics_from_spec(model.dynamics)
+        if model.dynamics.kind == "input_affine":
+            if model.dynamics.feedback is None:
+                raise err(
+                    "dynamics.feedback",
+                    "input_affine dynamics need a global feedback (feedback = [...]); "
+                    "synthesis by partition handles single_integrator, affine and unicycle",
+                )
+            lo, hi = workspace.bbox.T
+            feedback = _expression_feedback(model.dynamics, lo, hi)
+    except AbstractionError as exc:
+        raise err("dynamics", str(exc)) from None
+    problem = Problem(
+        name=model.name,
+        formula=formula,
+        eps=model.epsilon,
+        workspace=workspace,
+        regions=regions,
+        dyn=dyn,
+        x0=model.initial_state,
+        feedback=feedback,
+        abstraction=model.abstraction,
+        trigger=model.trigger,
+        simulation=model.simulation,
+        planner=model.planner,
+        limits=model.limits,
+        source=file,
+    )
+    problem.check_geometry()
+    return problem
