@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import doctest
 import itertools
 import re
 import shutil
@@ -172,3 +173,10 @@ def test_dot_renders_with_graphviz(aut):
     assert run.returncode == 0, run.stderr
     assert run.stdout.count("class=\"edge\"") == aut.n_edges + 1  # + the initial arrow
     assert run.stdout.count("class=\"node\"") == aut.n_states + 1  # + the initial point
+
+
+def test_docstring_examples_run():
+    import ltlsyn.automaton as module
+
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import doctest
 import re
 
 import pytest
@@ -222,3 +223,10 @@ def test_formula_rejects_inconsistent_fields():
     with pytest.raises(UnknownAtomError, match="not regions"):
         Formula(text="F a", atoms=frozenset({"a"}), nnf="Fa",
                 polarity={"a": Polarity.POSITIVE}, regions=frozenset({"b"}))
+
+
+def test_docstring_examples_run():
+    import ltlsyn.formula as module
+
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

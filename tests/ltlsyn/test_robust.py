@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import doctest
 import re
 
 import pytest
@@ -173,3 +174,10 @@ def test_constant_formulas_have_no_robust_atoms():
     for text in ("true", "false"):
         r = robustify(parse(text))
         assert dict(r.atoms) == {} and r.text == parse(text).text
+
+
+def test_docstring_examples_run():
+    import ltlsyn.robust as module
+
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

@@ -3,6 +3,8 @@ round trip, word acceptance, intersection, and Spot's errors turned into ours.""
 
 from __future__ import annotations
 
+import doctest
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -272,3 +274,10 @@ def test_substitute_literals_renames_by_polarity():
 def test_substitute_literals_reports_a_missing_name():
     with pytest.raises(FormulaError, match="no new name for atom 'b'"):
         substitute_literals("a U b", {"a": "a_in"}, {})
+
+
+def test_docstring_examples_run():
+    import ltlsyn.spot_adapter as module
+
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
