@@ -173,7 +173,6 @@ def start_points(rng, V, count=4):
     return np.vstack([near_vertices, interior])
 
 
-@settings(max_examples=100)  # each example integrates ~40 trajectories at rtol 1e-10
 @given(
     seed=seeds,
     n=dims,
@@ -240,7 +239,7 @@ def independent_best_slack(dyn, V, j, reserve):
     return worst
 
 
-@settings(max_examples=60)
+@settings(max_examples=100)  # each example solves ~50 linprog calls
 @given(seed=seeds, n=dims, underactuated=st.booleans())
 def test_certified_exactly_when_an_independent_lp_finds_the_slack(seed, n, underactuated):
     rng = np.random.default_rng(seed)
@@ -332,7 +331,7 @@ def test_construction_is_deterministic_and_fills_the_fts():
         np.testing.assert_array_equal(law.domain, part.points[part.simplices[a.sources[e]]])
 
 
-@settings(max_examples=40)
+@settings(max_examples=100)  # each example integrates 7 unicycle trajectories
 @given(seed=seeds)
 def test_unicycle_fts_drives_the_lookahead_point_through_the_promised_facet(seed):
     rng = np.random.default_rng(seed)
