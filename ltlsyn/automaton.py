@@ -213,23 +213,41 @@ class BuchiAutomaton:
         key = frozenset(label) & frozenset(self.atoms)
         hit = self._cache.get(key)
         if hit is None:
-            hit = np.fromiter((g.holds(key) for g in self.guards), dtype=bool, count=len(self.guards))
+            holds = (g.holds(key) for g in self.guards)
+            hit = np.fromiter(holds, dtype=bool, count=len(self.guards))
             hit.flags.writeable = False
             self._cache[key] = hit
         return hit
 
     def successors(self, state: int, label: Iterable[str]) -> np.ndarray:
-        """States reachable from ``state`` in one step reading ``label``."""
+        """States reachable from ``state`` in one step reading ``label``.
+
+        Examples
+        --------
+        >>> aut = BuchiAutomaton(atoms=("a",), n_states=2, initial=0, accepting=frozenset({1}),
+        ...     sources=[0, 0], targets=[0, 1], guards=(Guard(), Guard(cubes=(Cube(pos={"a"}),))))
+        >>> aut.successors(0, {"a"}).tolist(), aut.successors(1, {"a"}).tolist()
+        ([1], [])
+        """
         mask = self.edge_mask(label) & (self.sources == state)
         return np.unique(self.targets[mask])
 
-    def accepts_lasso(self, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]) -> bool:
+    def accepts_lasso(
+        self, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]
+    ) -> bool:
         """Whether the ultimately periodic word ``prefix · cycle^ω`` is accepted.
 
         Each letter is a label (an iterable of true atoms).  Decided on the
         product of the automaton with the lasso's positions: a reachable
         accepting product state lying on a cycle.  Used to cross-check Spot's
         own word acceptance, not as the primary check.
+
+        Examples
+        --------
+        >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
+        ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos={"a"}),)),))
+        >>> aut.accepts_lasso([{"a"}], [{"a"}]), aut.accepts_lasso([], [{"a"}, set()])
+        (True, False)
         """
         if not cycle:
             raise AutomatonError("accepts_lasso: the cycle of a lasso word must not be empty")
@@ -292,7 +310,8 @@ def automaton_to_dot(aut: BuchiAutomaton) -> str:
     lines = ["digraph buchi {", "  rankdir=LR;"]
     if aut.formula:
         lines.append(f"  label={_dot_text(aut.formula)}; labelloc=t;")
-    lines += ["  node [shape=circle];", '  init [shape=point, label=""];', f"  init -> {aut.initial};"]
+    lines += ["  node [shape=circle];", '  init [shape=point, label=""];']
+    lines.append(f"  init -> {aut.initial};")
     lines += [f"  {q} [shape=doublecircle];" for q in sorted(aut.accepting)]
     for src, dst, guard in zip(aut.sources, aut.targets, aut.guards, strict=True):
         lines.append(f"  {src} -> {dst} [label={_dot_text(str(guard))}];")

@@ -124,7 +124,16 @@ def _summary(formula: Formula, eps: float | None, out: TextIO) -> None:
 
 
 def run_automaton(args: argparse.Namespace) -> int:
-    """Run ``ltlsyn automaton``."""
+    """Run ``ltlsyn automaton`` on parsed arguments; returns the exit status.
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["automaton", "F a", "--dot"])
+    >>> run_automaton(args)  # doctest: +ELLIPSIS
+    digraph buchi {
+    ...
+    0
+    """
     formula = parse(args.formula, regions=args.regions)
     if args.hoa:
         sys.stdout.write(translate(robustify(formula)).hoa.rstrip("\n") + "\n")
@@ -151,7 +160,14 @@ def _add_debug_flag(
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``ltlsyn`` argument parser with every subcommand of :data:`COMMANDS`."""
+    """The ``ltlsyn`` argument parser with every subcommand of :data:`COMMANDS`.
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["automaton", "F r1", "--regions", "r1,r2", "--hoa"])
+    >>> args.command, args.regions, args.hoa, args.debug
+    ('automaton', ['r1', 'r2'], True, False)
+    """
     parser = _Parser(
         prog="ltlsyn",
         description="Event-triggered controller synthesis under LTL constraints.",

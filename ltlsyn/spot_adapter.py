@@ -128,6 +128,13 @@ class ParsedLtl:
     negative: frozenset[str]
     n_nodes: int
 
+    def __post_init__(self) -> None:
+        if self.positive | self.negative != self.atoms or self.n_nodes < 1:
+            raise FormulaError(
+                f"ParsedLtl {self.text!r}: positive and negative atoms must make up the atoms "
+                "and the tree must have a node; build it with parse_ltl()"
+            )
+
 
 def _fold(f: Any, combine: Callable[[Any, list[Any]], Any]) -> Any:
     """Bottom-up fold over a Spot formula's DAG: iterative, shared subformulas once."""
