@@ -68,12 +68,20 @@ def stable_linear(draw, *, nonlinear=False):
         K = rng.uniform(-1, 1, (m, n))
         closed = A + B @ K
         x0 = rng.uniform(-2, 2, n)
-        stable = np.max(np.linalg.eigvals(closed).real) < -0.2
-        if stable and min(np.linalg.norm(K), np.linalg.norm(B)) > 0.05 and np.linalg.norm(x0) > 0.5:
+        if np.max(np.linalg.eigvals(closed).real) >= -0.2:
+            continue
+        P = solve_continuous_lyapunov(closed.T, -np.eye(n))
+        P = 0.5 * (P + P.T)
+        eig = np.linalg.eigvalsh(P)
+        # keep (c1 c3)/(c2 c4) = λmin/(2 λmax²) ≥ 0.1: badly conditioned P make ε1 tiny
+        # and runs of tens of thousands of events, which the tests cannot afford
+        conditioned = eig[0] / (2 * eig[-1] ** 2) >= 0.1
+        if (
+            conditioned
+            and min(np.linalg.norm(K), np.linalg.norm(B)) > 0.05
+            and np.linalg.norm(x0) > 0.5
+        ):
             break
-    P = solve_continuous_lyapunov(closed.T, -np.eye(n))
-    P = 0.5 * (P + P.T)
-    eig = np.linalg.eigvalsh(P)
     c3 = 1.0
     law = AffineLaw(K=K, k=np.zeros(m))
     if nonlinear:
