@@ -248,12 +248,12 @@ def target_velocities(
     cells: np.ndarray,
     facets: np.ndarray,
     tau: np.ndarray,
-    invariance_gain: float,
+    max_gain: float,
 ) -> TargetField:
     """The target fields of step 2 in :mod:`abstraction.transitions`, with slack ``≥ tau``.
 
     Exits: the constant ``β (g_j − v_j)``; self-loops: ``β (g − v_i)`` with
-    ``β ≤ invariance_gain`` (then the slack may fall below ``tau``).
+    ``β ≤ max_gain`` (then the slack may fall below ``tau``).
     """
     V = geometry.vertices[cells]
     H = geometry.heights[cells]
@@ -267,11 +267,36 @@ def target_velocities(
     direction = geometry.facet_centroids[cells][rows, j] - V[rows, j]
     # self-loop: β (g − v_i), slack β · min_k h_k / (n + 1)
     loop_unit = H.min(axis=1) / (n + 1)
-    beta = np.where(is_exit, tau / exit_unit, np.minimum(invariance_gain, tau / loop_unit))
+    beta = np.where(is_exit, tau / exit_unit, np.minimum(max_gain, tau / loop_unit))
     exit_field = np.broadcast_to((beta[:, None] * direction)[:, None, :], V.shape)
     loop_field = beta[:, None, None] * (V.mean(axis=1, keepdims=True) - V)
     field = np.where(is_exit[:, None, None], exit_field, loop_field)
     return TargetField(velocities=field, slack=beta * np.where(is_exit, exit_unit, loop_unit))
+
+
+def _reach(
+    dyn: Affine,
+    inputs: InputSet,
+    a: np.ndarray,
+    rhs: np.ndarray,
+    pad: np.ndarray,
+    q: np.ndarray,
+    velocities: np.ndarray,
+    slack: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs realizing the target velocities exactly, and where they are admissible.
+
+    ``u = centre + B⁺ (target − q − B centre)``; admissible at a vertex when
+    ``B u + q`` equals the target, ``u ∈ U'`` and every flow row has slack
+    ``≥ slack[e]``.  Returns ``u`` (E, k, m) and the mask (E, k).
+    """
+    wanted = velocities - q
+    u = inputs.centre + (wanted - inputs.centre @ dyn.B.T) @ np.linalg.pinv(dyn.B).T
+    exact = np.abs(u @ dyn.B.T - wanted).max(axis=2) <= 1e-9 * (1.0 + np.abs(wanted).max(axis=2))
+    fits = (u @ inputs.H.T <= inputs.h_reserved + 1e-9).all(axis=2)
+    excess = np.einsum("eifm,eim->eif", a, u) - rhs + slack[:, None, None]
+    flow = (np.where(pad, -np.inf, excess) <= 1e-9 * (1.0 + np.abs(rhs))).all(axis=2)
+    return u, exact & fits & flow
 
 
 def lp_vertex_inputs(
@@ -283,15 +308,18 @@ def lp_vertex_inputs(
     *,
     margin: float,
     slack_fraction: float,
-    invariance_gain: float,
+    max_gain: float,
     lp_method: str,
 ) -> VertexInputs:
     """Vertex inputs by the batched vertex LPs (steps 1–3 in :mod:`abstraction.transitions`).
 
-    A transition is feasible when its best uniform slack is ``≥ margin``.
-    Step 3 is skipped, exactly, at vertices where the target velocity is
-    reachable inside ``U'`` (deviation 0 is the minimum); if a step-3 LP
-    fails numerically, the step-1 input (slack ``t* ≥ τ``) is kept.
+    A transition is feasible when its best uniform slack ``t*`` is ``≥ margin``.
+    Its inputs are, in order of preference: the exact inputs of the *fast*
+    target (slack ``slack_fraction · t*``) if they are admissible at every
+    vertex; else, per vertex, the exact inputs of the *capped* target (slack
+    ``≤ max_gain · (smallest height of the cell)``) where admissible, and the
+    step-3 LP towards it elsewhere; if a step-3 LP fails numerically, the
+    step-1 input (slack ``t*``) is kept.
     """
     E, k, n, m = cells.size, geometry.vertices.shape[1], dyn.n, dyn.m
     V = geometry.vertices[cells]  # (E, k, n)
@@ -302,7 +330,7 @@ def lp_vertex_inputs(
     pad = ~rows.any(axis=3)
     rH = inputs.H.shape[0]
     H_rows = np.broadcast_to(inputs.H, (E, k, rH, m))
-    # pass 1: max t  s.t.  a u + t ≤ rhs (flow), H u ≤ h' (reserved input set)
+    # step 1: max t  s.t.  a u + t ≤ rhs (flow), H u ≤ h' (reserved input set)
     G1 = np.concatenate(
         [
             np.concatenate([a, np.where(pad, 0.0, 1.0)[..., None]], axis=3),
@@ -320,21 +348,24 @@ def lp_vertex_inputs(
     t_star = first.value.reshape(E, k).min(axis=1)
     ok = t_star >= margin
     u_first = first.z[:, :m].reshape(E, k, m)
-    tau = np.maximum(margin, slack_fraction * np.where(ok, t_star, margin))
-    target = target_velocities(geometry, cells, facets, tau, invariance_gain)
-    tau = np.maximum(margin, np.minimum(tau, target.slack))
-    # pass 2: exact shortcut when the target velocity is reachable inside U'
-    wanted = target.velocities - q  # B u must equal this
-    u_try = inputs.centre + (wanted - inputs.centre @ dyn.B.T) @ np.linalg.pinv(dyn.B).T
-    resid = np.abs(u_try @ dyn.B.T - wanted).max(axis=2)
-    fits = (u_try @ inputs.H.T <= inputs.h_reserved + 1e-9).all(axis=2)
-    flow = np.where(pad, -np.inf, np.einsum("eifm,eim->eif", a, u_try) - rhs + tau[:, None, None])
-    reached = (resid <= 1e-9 * (1.0 + np.abs(wanted).max(axis=2))) & fits
-    reached &= (flow <= 1e-9 * (1.0 + np.abs(rhs))).all(axis=2)
-    todo = ok[:, None] & ~reached  # (E, k)
-    u = np.where(reached[..., None], u_try, u_first)
+    best = slack_fraction * np.where(ok, t_star, margin)
+    # step 2, fast target: used when exactly reachable at every vertex of the transition
+    tau_fast = np.maximum(margin, best)
+    fast = target_velocities(geometry, cells, facets, tau_fast, max_gain)
+    u_fast, reach_fast = _reach(dyn, inputs, a, rhs, pad, q, fast.velocities, np.full(E, margin))
+    use_fast = ok & reach_fast.all(axis=1)
+    # step 2, capped target for the others
+    h_min = geometry.heights[cells].min(axis=1)
+    tau = np.maximum(margin, np.minimum(best, max_gain * h_min))
+    capped = target_velocities(geometry, cells, facets, tau, max_gain)
+    tau = np.maximum(margin, np.minimum(tau, capped.slack))
+    u_capped, reach_capped = _reach(dyn, inputs, a, rhs, pad, q, capped.velocities, tau)
+    u = np.where(
+        use_fast[:, None, None], u_fast, np.where(reach_capped[..., None], u_capped, u_first)
+    )
+    todo = (ok & ~use_fast)[:, None] & ~reach_capped  # (E, k)
     if todo.any():
-        # min s  s.t.  flow slack ≥ τ, |B u + q − target|_∞ ≤ s, H u ≤ h'
+        # step 3: min s  s.t.  flow slack ≥ τ, |B u + q − target|_∞ ≤ s, H u ≤ h'
         idx = np.nonzero(todo)
         a2, pad2 = a[idx], pad[idx]
         r2 = np.where(pad2, 1.0, rhs[idx] - tau[idx[0]][:, None])
@@ -354,7 +385,7 @@ def lp_vertex_inputs(
             ],
             axis=1,
         )
-        w = wanted[idx]
+        w = (capped.velocities - q)[idx]
         g2 = np.concatenate([r2, w, -w, np.broadcast_to(inputs.h_reserved, (N, rH))], axis=1)
         near = np.concatenate([np.broadcast_to(inputs.centre, (N, m)), np.zeros((N, 1))], 1)
         second = solve_small_lps(
@@ -365,9 +396,7 @@ def lp_vertex_inputs(
             weights=np.r_[np.ones(m), 0.0],
             method=lp_method,
         )
-        solved = second.feasible
-        chosen = np.where(solved[:, None], second.z[:, :m], u_first[idx])
-        u[idx] = chosen
+        u[idx] = np.where(second.feasible[:, None], second.z[:, :m], u_first[idx])
     return VertexInputs(inputs=u, feasible=ok, method=first.method)
 
 
@@ -377,7 +406,7 @@ def closed_form_vertex_inputs(
     facets: np.ndarray,
     inputs: InputSet,
     *,
-    invariance_gain: float,
+    max_gain: float,
     input_reserve: float,
 ) -> np.ndarray:
     """Single integrator: constant exit velocities, centroid-attracting self-loops."""
@@ -394,7 +423,7 @@ def closed_form_vertex_inputs(
         return ratio.min(axis=-1)
 
     speed = (1.0 - input_reserve) * largest_scale(direction)
-    gain = np.minimum(invariance_gain, (1.0 - input_reserve) * largest_scale(to_centre).min(1))
+    gain = np.minimum(max_gain, (1.0 - input_reserve) * largest_scale(to_centre).min(1))
     exit_u = np.broadcast_to((speed[:, None] * direction)[:, None, :], V.shape)
     loop_u = gain[:, None, None] * to_centre
     return np.where((facets >= 0)[:, None, None], exit_u, loop_u)

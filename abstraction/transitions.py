@@ -38,24 +38,31 @@ constants small, which is what the event trigger needs:
    ``u_i`` in ``U'``, the copy of ``U`` shrunk by ``input_reserve`` toward its
    centre (0 when ``0`` is interior, else the Chebyshev centre), so inputs
    never saturate.  The transition is certifiable iff ``min_i t*_i ≥ margin``.
-2. *Target.*  ``τ = max(margin, slack_fraction · min_i t*_i)`` and a target
-   closed-loop field with slack ``τ``: for an exit the constant velocity
-   ``β (g_j − v_j)`` from ``v_j`` to the exit facet's centroid ``g_j`` (its
-   barycentric rates are ``−β`` for ``λ_j`` and ``β/n`` for the others, so it
-   meets every condition); for a self-loop ``β (g − x)`` toward the centroid
-   ``g`` (an attractive equilibrium), with ``β ≤ invariance_gain``.
-3. *Least deviation.*  ``u_i`` minimizing ``‖ẋ_i − target_i‖_∞`` subject to
-   slack ``≥ τ`` and ``u_i ∈ U'`` (ties: nearest the centre).  When the target
-   is reachable (e.g. ``B`` invertible and the input large enough) the closed
-   loop *is* the target: constant velocity for exits, so ``K = −B⁻¹A``, the
-   least any law can have.
+2. *Target.*  A closed-loop field that meets every condition by itself: for
+   an exit the constant velocity ``β (g_j − v_j)`` from ``v_j`` to the exit
+   facet's centroid ``g_j`` (its barycentric rates are ``−β`` for ``λ_j`` and
+   ``β/n`` for the others); for a self-loop ``β (g − x)`` toward the centroid
+   ``g`` (an attractive equilibrium), with ``β ≤ max_gain``.  First the *fast*
+   target, whose slack is ``slack_fraction · min_i t*_i``: if its inputs
+   (``u_i = B⁺(target − A v_i − c)``) are exact and admissible at every
+   vertex, they are the law — a constant closed-loop velocity, so
+   ``K = −B⁻¹A``, the least any exit law can have, at a good fraction of the
+   best speed.  Otherwise the *capped* target, whose slack ``τ`` is also at
+   most ``max_gain ·`` (the cell's smallest height), so the velocities it asks
+   for vary by about ``max_gain`` times the cell size and the law's gain stays
+   near ``max_gain`` even on thin cells.
+3. *Least deviation.*  At vertices where the capped target is not exactly
+   reachable: ``u_i`` minimizing ``‖ẋ_i − target_i‖_∞`` subject to slack
+   ``≥ τ`` and ``u_i ∈ U'`` (ties: nearest the centre).
 
 Single integrator (``A = 0, B = I, c = 0``, ``0`` interior to ``U``): a closed
 form replaces the LPs: exits use the constant input ``s (g_j − v_j)``
 (``K = 0``) at ``1 − input_reserve`` of the largest admissible speed in that
-direction; self-loops ``u = β (g − x)`` with ``β ≤ invariance_gain``.  Both go
+direction; self-loops ``u = β (g − x)`` with ``β ≤ max_gain``.  Both go
 through the same vertex-condition check as the LP path
-(:func:`vertex_conditions`).
+(:func:`~abstraction.hvs.vertex_conditions`); the few transitions of cells
+too thin for the closed form's slack to reach ``margin`` go to the LP path
+(the method is then reported as ``"closed-form+enumeration"``).
 
 Unicycle: the FTS is built on the *planar* partition for the look-ahead point
 ``p`` as a single integrator with the polygon inscribed in the disk of radius
@@ -106,7 +113,8 @@ class CertifiedTransitions:
     ``sources``, ``targets``, ``facets`` (``-1`` for self-loops); the affine laws
     ``K`` (E, m, n), ``k`` (E, m) on the cells; ``time_bounds`` (``inf`` for
     self-loops); the measured ``conditions``; ``method``: ``"closed-form"``,
-    ``"enumeration"`` or ``"highs"``; ``lookahead``: set for a unicycle (the
+    ``"enumeration"``, ``"highs"``, or ``"closed-form+enumeration"`` when
+    some thin cells needed the LP path; ``lookahead``: set for a unicycle (the
     laws are for its look-ahead point and get wrapped), else ``None``.
     """
 
@@ -122,20 +130,47 @@ class CertifiedTransitions:
 
 
 def _check_options(
-    margin: float, input_reserve: float, slack_fraction: float, invariance_gain: float
+    margin: float, input_reserve: float, slack_fraction: float, max_gain: float
 ) -> None:
     checks = (
         ("margin", margin, margin > 0),
         ("input_reserve", input_reserve, 0 <= input_reserve < 1),
         ("slack_fraction", slack_fraction, 0 < slack_fraction < 1),
-        ("invariance_gain", invariance_gain, invariance_gain > 0),
+        ("max_gain", max_gain, max_gain > 0),
     )
     for name, value, good in checks:
         if not (np.isfinite(value) and good):
             raise LawError(
                 f"build_fts: {name}={value!r} is out of range (margin > 0, "
-                "0 ≤ input_reserve < 1, 0 < slack_fraction < 1, invariance_gain > 0)"
+                "0 ≤ input_reserve < 1, 0 < slack_fraction < 1, max_gain > 0)"
             )
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Checked:
+    K: np.ndarray
+    k: np.ndarray
+    conditions: VertexConditions
+    keep: np.ndarray
+
+
+def _interpolate_and_check(
+    geometry: Any,
+    dyn: Affine,
+    cells: np.ndarray,
+    facets: np.ndarray,
+    u: np.ndarray,
+    margin: float,
+) -> _Checked:
+    """Interpolate the vertex inputs and check the conditions on the law's own vertex values."""
+    V = geometry.vertices[cells]
+    co = interpolation_coefficients(V, u)
+    u_law = np.einsum("emn,ein->eim", co.K, V) + co.k[:, None, :]
+    velocity = V @ dyn.A.T + u_law @ dyn.B.T + dyn.c
+    cond = vertex_conditions(
+        geometry, cells, facets, velocity, vertex_inputs=u_law, input_bounds=dyn.input_bounds
+    )
+    return _Checked(K=co.K, k=co.k, conditions=cond, keep=cond.certified(margin))
 
 
 def certify_transitions(
@@ -145,7 +180,7 @@ def certify_transitions(
     margin: float = 1e-3,
     input_reserve: float = 0.1,
     slack_fraction: float = 0.5,
-    invariance_gain: float = 1.0,
+    max_gain: float = 1.0,
     self_loops: bool = True,
     closed_form: bool = True,
     lp_method: str = "auto",
@@ -168,8 +203,10 @@ def certify_transitions(
         ``U`` shrunk by this factor toward its centre).
     slack_fraction : float
         The chosen law's slack as a fraction of the best achievable one.
-    invariance_gain : float
-        Largest convergence rate ``β`` of a self-loop's target ``β (g − x)``.
+    max_gain : float
+        Largest gain (1/time) of a chosen closed loop that is not a constant
+        velocity: a self-loop's target is ``β (g − x)`` with ``β ≤ max_gain``,
+        and a capped exit target has slack ``≤ max_gain ·`` (smallest height).
     self_loops : bool
         Also certify invariance.
     closed_form : bool
@@ -183,7 +220,7 @@ def certify_transitions(
     -------
     CertifiedTransitions
     """
-    _check_options(margin, input_reserve, slack_fraction, invariance_gain)
+    _check_options(margin, input_reserve, slack_fraction, max_gain)
     lookahead = None
     if isinstance(dyn, Unicycle):
         if partition.n != 2:
@@ -214,42 +251,38 @@ def certify_transitions(
         facet_ids = np.r_[facet_ids, np.full(C, -1)]
     order = np.lexsort((np.where(facet_ids < 0, k, facet_ids), cell_ids))
     cells, facets = cell_ids[order], facet_ids[order]
+    u = np.zeros((cells.size, k, dyn.m))
+    feasible = np.ones(cells.size, dtype=bool)
+    retry = feasible.copy()
+    method = ""
     if closed_form and dyn.is_single_integrator and inputs.origin_interior:
         method = "closed-form"
         u = closed_form_vertex_inputs(
-            geometry,
-            cells,
-            facets,
-            inputs,
-            invariance_gain=invariance_gain,
-            input_reserve=input_reserve,
+            geometry, cells, facets, inputs, max_gain=max_gain, input_reserve=input_reserve
         )
-        feasible = np.ones(cells.size, dtype=bool)
-    else:
+        retry = ~_interpolate_and_check(geometry, dyn, cells, facets, u, margin).keep
+    if retry.any():  # the LP path, also for cells too thin for the closed form's slack
         chosen = lp_vertex_inputs(
             geometry,
-            cells,
-            facets,
+            cells[retry],
+            facets[retry],
             dyn,
             inputs,
             margin=margin,
             slack_fraction=slack_fraction,
-            invariance_gain=invariance_gain,
+            max_gain=max_gain,
             lp_method=lp_method,
         )
-        u, feasible, method = chosen.inputs, chosen.feasible, chosen.method
-    cells, facets, u = cells[feasible], facets[feasible], u[feasible]
-    V = geometry.vertices[cells]
-    co = interpolation_coefficients(V, u)
-    u_law = np.einsum("emn,ein->eim", co.K, V) + co.k[:, None, :]  # the law at the vertices
-    velocity = V @ dyn.A.T + u_law @ dyn.B.T + dyn.c
-    cond = vertex_conditions(
-        geometry, cells, facets, velocity, vertex_inputs=u_law, input_bounds=dyn.input_bounds
-    )
-    keep = cond.certified(margin)
+        u[retry] = np.where(chosen.feasible[:, None, None], chosen.inputs, 0.0)
+        feasible[retry] = chosen.feasible
+        method = f"{method}+{chosen.method}" if method else chosen.method
+    checked = _interpolate_and_check(geometry, dyn, cells, facets, u, margin)
+    keep = feasible & checked.keep
     cells, facets = cells[keep], facets[keep]
     kept = VertexConditions(
-        inward=cond.inward[keep], outward=cond.outward[keep], input_slack=cond.input_slack[keep]
+        inward=checked.conditions.inward[keep],
+        outward=checked.conditions.outward[keep],
+        input_slack=checked.conditions.input_slack[keep],
     )
     heights = geometry.heights[cells, np.maximum(facets, 0)]
     time_bounds = np.where(facets >= 0, heights / kept.outward, np.inf)
@@ -258,8 +291,8 @@ def certify_transitions(
         sources=cells,
         targets=targets,
         facets=facets,
-        K=co.K[keep],
-        k=co.k[keep],
+        K=checked.K[keep],
+        k=checked.k[keep],
         time_bounds=time_bounds,
         conditions=kept,
         method=method,
@@ -288,7 +321,7 @@ def build_fts(partition: Any, dyn: Any, **options: Any) -> FTS:
     """The FTS of ``partition`` under ``dyn``, every transition certified by its law.
 
     Keyword options are those of :func:`certify_transitions` (``margin``,
-    ``input_reserve``, ``slack_fraction``, ``invariance_gain``, ``self_loops``,
+    ``input_reserve``, ``slack_fraction``, ``max_gain``, ``self_loops``,
     ``closed_form``, ``lp_method``, ``polygon_sides``).
 
     Examples
