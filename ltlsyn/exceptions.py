@@ -29,6 +29,8 @@ __all__ = [
     "MissedEventError",
     "TriggerError",
     "StabilityError",
+    "ProductError",
+    "PlanError",
     "ResourceLimitError",
     "OutputError",
     "USER_ERRORS",
@@ -123,6 +125,14 @@ class TriggerError(LtlsynError, ValueError):
 
 class StabilityError(TriggerError):
     """The error dynamics are not exponentially stable (Assumption "AS:exp" fails)."""
+
+
+class ProductError(LtlsynError, ValueError):
+    """A product or lasso search was asked for with bad input (cell, cost, mode)."""
+
+
+class PlanError(LtlsynError, ValueError):
+    """A plan is malformed: its steps do not chain, or its JSON does not describe one."""
 
 
 class ResourceLimitError(LtlsynError, RuntimeError):
