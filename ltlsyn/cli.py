@@ -5,9 +5,9 @@ declares its arguments and sets ``run=run_<name>``; ``run_<name>(args) -> int``
 does the work and returns the exit status.  To add a subcommand, write the pair
 and append the ``add_`` function to :data:`COMMANDS`.
 
-Exit status: 0 success, 2 bad input (one line on stderr; ``--debug`` shows the
-traceback instead).  Later subcommands add 1 (verification failed) and 3
-(unrealizable), see DESIGN.md.
+Exit status: 0 success, 1 verification failed, 2 bad input (one line on
+stderr; ``--debug`` shows the traceback instead), 3 unrealizable (see
+:mod:`ltlsyn.commands` for ``solve`` and ``check``).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn, TextIO
 
+from ltlsyn.commands import add_check_command, add_solve_command
 from ltlsyn.exceptions import USER_ERRORS
 from ltlsyn.formula import Formula, parse
 from ltlsyn.robust import AtomKind, robustify
@@ -147,7 +148,11 @@ def run_automaton(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------------------- driver
 
 #: The ``add_<name>_command`` functions, one per subcommand.
-COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_automaton_command]
+COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    add_solve_command,
+    add_check_command,
+    add_automaton_command,
+]
 
 
 def _add_debug_flag(

@@ -1,0 +1,445 @@
+"""The whole pipeline of DESIGN.md, stage by stage, with results as objects.
+
+:func:`solve` runs, for a :class:`~ltlsyn.problem.Problem`:
+
+1. :func:`abstract` — the robust regions (contracted/expanded by the margin), the
+   partition of the contracted workspace and the FTS with certified laws;
+2. :func:`automaton` — the Büchi automaton of φ^ε (Spot);
+3. :func:`plan_problem` — the product and an accepting lasso, projected on cells;
+4. :func:`execute` — the event-triggered execution of the plan (or of the given
+   global feedback) beside its continuous-feedback reference;
+5. :func:`verify` — the independent final check: the event-triggered trajectory's
+   labels on the ORIGINAL regions, every crossing located on the dense output,
+   the word checked against the ORIGINAL formula by Spot; and the tube.
+
+A problem with a given global feedback (the paper's Example 1) skips 1 and 3:
+its reference trajectory is checked against φ^ε on the robust regions instead
+(the feedback is verified, not synthesized).
+
+``status`` is ``"satisfied"`` when the monitored word satisfies φ and the tube
+held, ``"violated"`` otherwise, ``"unrealizable"`` when no plan exists on this
+abstraction.  It comes from the monitor, not from the plan.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from abstraction.fts import FTS
+from abstraction.partition import Partition, partition
+from abstraction.regions import Polytope
+from abstraction.transitions import build_fts
+from ltlsyn.automaton import BuchiAutomaton
+from ltlsyn.delays import ConstantDelay, UniformDelay
+from ltlsyn.exceptions import ResourceLimitError
+from ltlsyn.monitor import Timeline, membership, speed_bound, timeline
+from ltlsyn.problem import Problem
+from ltlsyn.run import PeriodicBaseline, Run, periodic_baseline
+from ltlsyn.simulate import SimulationOptions, simulate, simulate_plan
+from ltlsyn.spot_adapter import accepts_word, translate
+from ltlsyn.triggers import TriggerDesign
+
+__all__ = [
+    "Abstraction",
+    "Verification",
+    "Solution",
+    "abstract",
+    "automaton",
+    "execute",
+    "verify",
+    "solve",
+    "default_cell_size",
+]
+
+Progress = Callable[[str], None]
+
+
+def _quiet(_: str) -> None:
+    return None
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Abstraction:
+    """The ε-robust abstraction of a problem.
+
+    Attributes
+    ----------
+    workspace : Polytope
+        The workspace contracted by the margin.
+    robust_regions : dict
+        Robust atom name → its polytope (contracted or expanded region).
+    partition : Partition
+    fts : FTS
+        Cells, labels (robust atom names), certified transitions and laws.
+    cell_size : float
+        The partition's ``max_cell_size``.
+    seconds : float
+    """
+
+    workspace: Polytope
+    robust_regions: dict[str, Polytope]
+    partition: Partition
+    fts: FTS
+    cell_size: float
+    seconds: float
+
+
+def default_cell_size(workspace: Polytope) -> float:
+    """Default ``max_cell_size``: a twentieth of the workspace's largest extent."""
+    lo, hi = workspace.bbox.T
+    return float(np.max(hi - lo) / 20.0)
+
+
+def abstract(problem: Problem) -> Abstraction:
+    """Partition and FTS of a problem (stage 1).
+
+    Examples
+    --------
+    >>> from ltlsyn.model import load_model
+    >>> from ltlsyn.problem import problem_from_model
+    >>> a = abstract(problem_from_model(load_model("models/patrol_rooms.toml")))
+    >>> a.fts.n_cells == a.partition.n_cells > 0
+    True
+    """
+    start = time.perf_counter()
+    workspace = problem.contracted_workspace()
+    regions = problem.robust_regions()
+    size = problem.abstraction.max_cell_size or default_cell_size(problem.workspace)
+    part = partition(
+        workspace, regions, max_cell_size=size, max_cells=problem.abstraction.max_cells
+    )
+    fts = build_fts(part, problem.dyn)
+    return Abstraction(
+        workspace=workspace,
+        robust_regions=regions,
+        partition=part,
+        fts=fts,
+        cell_size=size,
+        seconds=time.perf_counter() - start,
+    )
+
+
+def automaton(problem: Problem) -> BuchiAutomaton:
+    """The state-based Büchi automaton of φ^ε (stage 2)."""
+    return translate(problem.robust)
+
+
+def trigger_design(problem: Problem) -> TriggerDesign:
+    """The trigger the problem asks for (``[trigger]`` of its model)."""
+    spec = problem.trigger
+    constants = spec.constants
+    if isinstance(constants, tuple):
+        from ltlsyn.lyapunov import LyapunovConstants
+
+        constants = LyapunovConstants(
+            c1=constants[0], c2=constants[1], c3=constants[2], c4=constants[3], source="user"
+        )
+    elif constants == "estimated":
+        constants = "estimate"
+    lo, hi = problem.workspace.bbox.T
+    return TriggerDesign(
+        kind=spec.kind,
+        eps=float(problem.eps),
+        constants=constants,
+        period=spec.period,
+        lo=lo,
+        hi=hi,
+    )
+
+
+def _delays(problem: Problem) -> Any:
+    d = problem.simulation.delay
+    if d.kind == "constant":
+        return ConstantDelay(delay=d.value)
+    if d.kind == "random":
+        return UniformDelay(high=d.value, seed=d.seed)
+    return None
+
+
+def _options(problem: Problem) -> SimulationOptions:
+    sim = problem.simulation
+    return SimulationOptions(rtol=sim.rtol, atol=sim.atol, zeno_floor=sim.zeno_floor)
+
+
+def execute(
+    problem: Problem, *, fts: FTS | None = None, plan: Any = None, trigger: Any = None
+) -> Run:
+    """Event-triggered execution (stage 4): the plan on ``fts``, or the given feedback.
+
+    ``trigger`` overrides the problem's trigger design (used for the periodic
+    baseline).
+    """
+    design = trigger if trigger is not None else trigger_design(problem)
+    if problem.feedback is not None:
+        trig = design
+        if isinstance(design, TriggerDesign):
+            trig = design.for_law(problem.dyn, problem.feedback, 0.0, problem.x0)
+        return simulate(
+            problem.dyn,
+            problem.feedback,
+            problem.x0,
+            trigger=trig,
+            horizon=problem.simulation.horizon,
+            delays=_delays(problem),
+            options=_options(problem),
+        )
+    return simulate_plan(
+        problem.dyn,
+        fts,
+        plan,
+        problem.x0,
+        trigger=design,
+        laps=problem.simulation.laps,
+        delays=_delays(problem),
+        options=_options(problem),
+    )
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Verification:
+    """The independent final check of a run.
+
+    Attributes
+    ----------
+    satisfied : bool
+        The monitored word of the event-triggered trajectory, on the original
+        regions, satisfies the original formula (Spot's word acceptance).
+    tube_held : bool
+        ``sup ‖x − x_e‖ ≤ ε`` in the tube coordinates.
+    prefix, cycle : list of frozenset
+        The monitored lasso word (cycle: the last lap, or the final label repeated).
+    periodic_part : str
+        How the cycle was chosen.
+    timeline : Timeline
+        Labels over time with their crossing instants.
+    reference_robust : bool or None
+        For a given global feedback: its reference trajectory satisfies φ^ε on the
+        robust regions (the feedback is verified).
+    """
+
+    satisfied: bool
+    tube_held: bool
+    prefix: list[frozenset[str]]
+    cycle: list[frozenset[str]]
+    periodic_part: str
+    timeline: Timeline
+    reference_robust: bool | None = None
+
+    @property
+    def ok(self) -> bool:
+        """Formula satisfied, tube held, and (for a given feedback) the reference robust."""
+        return self.satisfied and self.tube_held and self.reference_robust is not False
+
+
+def _dense(run: Run, states: str) -> Callable[[np.ndarray], np.ndarray]:
+    """A callable evaluating the run's trajectory at any times (dense output)."""
+    dense = getattr(run, "dense_" + states, None)
+    if dense is not None:
+        return dense
+    times = np.asarray(run.times)
+    values = np.asarray(getattr(run, states))
+
+    def evaluate(t: np.ndarray) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        # right-continuous at repeated times (a law switch)
+        idx = np.clip(np.searchsorted(times, t, side="right"), 1, times.size - 1)
+        t0, t1 = times[idx - 1], times[idx]
+        w = np.where(t1 > t0, (t - t0) / np.where(t1 > t0, t1 - t0, 1.0), 1.0)
+        return values[idx - 1] + w[:, None] * (values[idx] - values[idx - 1])
+
+    return evaluate
+
+
+def _monitor(
+    positions: Callable[[np.ndarray], np.ndarray], regions: dict[str, Any], t0: float, t1: float
+) -> Timeline:
+    grid = np.linspace(t0, t1, max(200, int(50 * (t1 - t0)) + 1))
+    speed = speed_bound(positions, np.linspace(t0, t1, 20 * grid.size))
+    mems = [membership(name, region) for name, region in sorted(regions.items())]
+    return timeline(positions, mems, grid, speed=speed)
+
+
+def verify(problem: Problem, run: Run, *, lap_start: float | None = None) -> Verification:
+    """Monitor a run on the original regions and check the original formula (stage 5).
+
+    Parameters
+    ----------
+    problem : Problem
+    run : Run
+    lap_start : float, optional
+        Start time of the last lap of the plan's cycle: the word from there on is
+        the periodic part of the monitored lasso.  Without it (a trajectory that
+        settles) the final label is repeated.
+    """
+    t0, t1 = float(run.times[0]), float(run.times[-1])
+    states = _dense(run, "states")
+
+    def positions(t: np.ndarray) -> np.ndarray:
+        return problem.position(states(t))
+
+    atoms = {name: problem.regions[name] for name in problem.formula.atoms}
+    tl = _monitor(positions, atoms, t0, t1)
+    if lap_start is not None and t0 < lap_start < t1:
+        prefix, cycle = tl.word(t0, lap_start), tl.word(lap_start, t1)
+        how = "the last simulated lap of the plan's cycle, repeated"
+    else:
+        prefix, cycle = tl.word(), [tl.interval_labels[-1]]
+        how = "the final label, repeated (the trajectory settles)"
+    satisfied = accepts_word(problem.formula.text, prefix, cycle)
+    reference_robust = None
+    if problem.feedback is not None:
+        reference = _dense(run, "reference")
+
+        def ref_positions(t: np.ndarray) -> np.ndarray:
+            return problem.position(reference(t))
+
+        rtl = _monitor(ref_positions, problem.robust_regions(), t0, t1)
+        reference_robust = accepts_word(problem.robust.text, rtl.word(), [rtl.interval_labels[-1]])
+    tube_held = bool(run.tube_error <= problem.eps * (1 + 1e-9))
+    return Verification(
+        satisfied=bool(satisfied),
+        tube_held=tube_held,
+        prefix=prefix,
+        cycle=cycle,
+        periodic_part=how,
+        timeline=tl,
+        reference_robust=reference_robust,
+    )
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Solution:
+    """Everything :func:`solve` produced, stage by stage.
+
+    Attributes
+    ----------
+    problem : Problem
+    status : {"satisfied", "violated", "unrealizable"}
+    abstraction : Abstraction or None
+        None for a given global feedback.
+    aut : BuchiAutomaton
+    planning : object or None
+        The product and the plan (or why there is none).
+    run : Run or None
+    verification : Verification or None
+    baseline : PeriodicBaseline or None
+        Periodic sampling with the same tube error, for comparison.
+    timings : dict
+        Seconds per stage.
+    """
+
+    problem: Problem
+    status: str
+    aut: BuchiAutomaton
+    abstraction: Abstraction | None = None
+    planning: Any = None
+    run: Run | None = None
+    verification: Verification | None = None
+    baseline: PeriodicBaseline | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def _check_time(problem: Problem, start: float, stage: str) -> None:
+    limit = problem.limits.time_limit
+    if limit is not None and time.perf_counter() - start > limit:
+        raise ResourceLimitError(
+            f"time limit of {limit:g} s reached after the {stage} stage; raise limits.time_limit "
+            "(or --time-limit), or coarsen the abstraction (abstraction.max_cell_size)"
+        )
+
+
+def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = True) -> Solution:
+    """Run the whole pipeline on ``problem``.
+
+    Parameters
+    ----------
+    problem : Problem
+    progress : callable, optional
+        Called with a short message before each stage.
+    baseline : bool
+        Also find the periodic sampling that keeps the same tube error.
+
+    Examples
+    --------
+    >>> from ltlsyn.model import load_model
+    >>> from ltlsyn.problem import problem_from_model
+    >>> sol = solve(problem_from_model(load_model("models/paper_example1.toml")), baseline=False)
+    >>> sol.status, sol.run.n_events
+    ('satisfied', 9)
+    """
+    start = time.perf_counter()
+    timings: dict[str, float] = {}
+
+    def stage(name: str, fn: Callable[[], Any]) -> Any:
+        progress(name)
+        t = time.perf_counter()
+        out = fn()
+        timings[name] = time.perf_counter() - t
+        _check_time(problem, start, name)
+        return out
+
+    aut = stage("automaton", lambda: automaton(problem))
+    abstraction = planning = None
+    lap_start = None
+    if problem.feedback is None:
+        from ltlsyn.planning import plan_problem
+
+        abstraction = stage("abstraction", lambda: abstract(problem))
+        planning = stage("planning", lambda: plan_problem(problem, abstraction.fts, aut))
+        if planning.plan is None:
+            timings["total"] = time.perf_counter() - start
+            return Solution(
+                problem=problem,
+                status="unrealizable",
+                aut=aut,
+                abstraction=abstraction,
+                planning=planning,
+                timings=timings,
+            )
+        run = stage("simulation", lambda: execute(problem, fts=abstraction.fts, plan=planning.plan))
+        lap_start = _last_lap_start(run, planning.plan, problem.simulation.laps)
+    else:
+        run = stage("simulation", lambda: execute(problem))
+    verification = stage("monitoring", lambda: verify(problem, run, lap_start=lap_start))
+    base = None
+    if baseline and run.n_events > 0:
+        fts = abstraction.fts if abstraction else None
+        plan = planning.plan if planning else None
+
+        def rerun(trig: Any) -> Run:
+            return execute(problem, fts=fts, plan=plan, trigger=trig)
+
+        base = stage("periodic_baseline", lambda: periodic_baseline(run, rerun))
+    timings["total"] = time.perf_counter() - start
+    status = "satisfied" if verification.ok else "violated"
+    return Solution(
+        problem=problem,
+        status=status,
+        aut=aut,
+        abstraction=abstraction,
+        planning=planning,
+        run=run,
+        verification=verification,
+        baseline=base,
+        timings=timings,
+    )
+
+
+def _last_lap_start(run: Run, plan: Any, laps: int) -> float | None:
+    """Start time of the last lap: the leg that begins the last copy of the cycle."""
+    if laps < 1 or not plan.cycle:
+        return None
+    index = len(plan.prefix) + (laps - 1) * len(plan.cycle)
+    legs = run.legs
+    return float(legs[index].start) if index < len(legs) else None
+
+
+def finite_or_none(x: float) -> float | None:
+    """JSON-friendly: ``None`` for inf/NaN."""
+    return float(x) if math.isfinite(x) else None
