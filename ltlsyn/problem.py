@@ -27,7 +27,7 @@ from scipy.optimize import minimize
 from abstraction.bounds import InputBounds
 from abstraction.dynamics import Affine, InputAffine, Unicycle, single_integrator
 from abstraction.exceptions import AbstractionError
-from abstraction.laws import FunctionLaw
+from abstraction.function_law import FunctionLaw
 from abstraction.regions import Ball, Polytope, box, chebyshev_radius, contract, expand
 from ltlsyn.exceptions import LtlsynError, ModelError
 from ltlsyn.expr import compile_vector, derivative, variables
