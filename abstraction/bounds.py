@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from abstraction.exceptions import AbstractionError, DynamicsError
+from abstraction.exceptions import AbstractionError, DynamicsError, LawError
 
 __all__ = [
     "InputBounds",
@@ -28,6 +28,7 @@ __all__ = [
     "sup_spectral_norm",
     "checked_array",
     "checked_vector",
+    "checked_states",
     "checked_box",
 ]
 
@@ -71,6 +72,14 @@ def checked_vector(
     arr = np.asarray(value, dtype=float)
     if arr.shape != (size,):
         raise error(f"{what} has shape {arr.shape}; expected ({size},)")
+    return arr
+
+
+def checked_states(x: Any, n: int, where: str, *, error: ErrorType = LawError) -> np.ndarray:
+    """``x`` as a state ``(n,)`` or a batch ``(N, n)`` of floats (no copy); else ``error``."""
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim not in (1, 2) or arr.shape[-1] != n:
+        raise error(f"{where}: x has shape {arr.shape}; expected ({n},) or (N, {n})")
     return arr
 
 

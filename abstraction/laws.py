@@ -30,20 +30,15 @@ Kinds:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from abstraction.bounds import (
-    box_sample_points,
-    central_difference_jacobian,
-    checked_array,
-    checked_box,
-    sup_spectral_norm,
-)
+from abstraction.bounds import checked_array, checked_states
 from abstraction.exceptions import LawError
+from abstraction.function_law import FunctionLaw, paper_example1_law
 
 __all__ = [
     "Law",
@@ -52,6 +47,7 @@ __all__ = [
     "FunctionLaw",
     "UnicycleLaw",
     "affine_laws",
+    "unicycle_laws",
     "interpolation_coefficients",
     "paper_example1_law",
 ]
@@ -73,13 +69,6 @@ class Law(Protocol):
     def __call__(self, x: Any) -> np.ndarray: ...  # noqa: D102
 
     def jacobian(self, x: Any) -> np.ndarray: ...  # noqa: D102
-
-
-def _states(x: Any, n: int, where: str) -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
-    if arr.ndim not in (1, 2) or arr.shape[-1] != n:
-        raise LawError(f"{where}: x has shape {arr.shape}; expected ({n},) or (N, {n})")
-    return arr
 
 
 # ---------------------------------------------------------------------------
@@ -218,12 +207,12 @@ class AffineLaw:
 
     def __call__(self, x: Any) -> np.ndarray:
         """``K x + k`` for ``x`` (n,) or a batch (N, n)."""
-        xs = _states(x, self.n, "AffineLaw")
+        xs = checked_states(x, self.n, "AffineLaw")
         return xs @ self.K.T + self.k
 
     def jacobian(self, x: Any) -> np.ndarray:
         """``K`` (m, n), or ``K`` stacked (N, m, n) for a batch."""
-        xs = _states(x, self.n, "AffineLaw.jacobian")
+        xs = checked_states(x, self.n, "AffineLaw.jacobian")
         if xs.ndim == 1:
             return self.K.copy()
         return np.broadcast_to(self.K, (xs.shape[0],) + self.K.shape).copy()
@@ -259,151 +248,13 @@ def affine_laws(K: Any, k: Any, domains: Any) -> tuple[AffineLaw, ...]:
 
 
 # ---------------------------------------------------------------------------
-# a user's global feedback
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class FunctionLaw:
-    """A feedback ``u = γ(x)`` given by a callable (verified, not synthesized).
-
-    Parameters
-    ----------
-    function : callable ``x (n,) -> (m,)``
-        The feedback (a scalar is accepted when ``m == 1``).  With
-        ``vectorized=True`` it must also map ``(N, n)`` to ``(N, m)``.
-    n, m : int
-    jacobian_function : callable ``x (n,) -> (m, n)``, optional
-        ``∂γ/∂x``; central differences when omitted.
-    lipschitz : tuple of float, optional
-        Known constants ``L_γ^i``.  When omitted they are estimated on the box
-        ``[lo, hi]`` (largest gradient norm of each ``γ_i`` on a grid plus the
-        box's vertices) and ``estimated`` is ``True``.
-    lo, hi : array_like, optional
-        The box the law is meant for (needed to estimate ``lipschitz``).
-    vectorized : bool
-    name : str
-
-    Examples
-    --------
-    >>> law = FunctionLaw(function=lambda x: [x[0] ** 2], n=2, m=1, lo=[0, 0], hi=[1, 1])
-    >>> law([[1.0, 0.0], [2.0, 5.0]]).tolist()
-    [[1.0], [4.0]]
-    >>> law.estimated, round(law.lipschitz[0], 4)
-    (True, 2.0)
-    """
-
-    function: Callable[[np.ndarray], Any]
-    n: int
-    m: int
-    jacobian_function: Callable[[np.ndarray], Any] | None = None
-    lipschitz: tuple[float, ...] | None = None
-    lo: Any = None
-    hi: Any = None
-    vectorized: bool = False
-    name: str = "gamma"
-    estimated: bool = field(init=False, default=False)
-
-    def __post_init__(self) -> None:
-        where = f"FunctionLaw {self.name!r}"
-        for what in ("n", "m"):
-            value = getattr(self, what)
-            if not isinstance(value, int | np.integer) or value < 1:
-                raise LawError(f"{where}: {what}={value!r}; give an int ≥ 1")
-        if not callable(self.function):
-            raise LawError(f"{where}: function must be callable x -> u")
-        if (self.lo is None) != (self.hi is None):
-            raise LawError(f"{where}: give both lo and hi (the law's box), or neither")
-        if self.lo is not None:
-            lo, hi = checked_box(self.lo, self.hi, self.n, where, error=LawError)
-            object.__setattr__(self, "lo", lo)
-            object.__setattr__(self, "hi", hi)
-        if self.lipschitz is None:
-            if self.lo is None:
-                raise LawError(
-                    f"{where}: give lipschitz=(L_1, …, L_m), or lo and hi to "
-                    "estimate them on that box"
-                )
-            points = box_sample_points(self.lo, self.hi, budget=1024 if self.n <= 3 else 256)
-            rows = sup_spectral_norm(lambda p: self.jacobian(p)[:, None, :], points)
-            object.__setattr__(self, "lipschitz", tuple(rows.tolist()))
-            object.__setattr__(self, "estimated", True)
-        else:
-            values = tuple(float(v) for v in self.lipschitz)
-            if len(values) != self.m or not all(np.isfinite(v) and v >= 0 for v in values):
-                raise LawError(
-                    f"{where}: lipschitz={self.lipschitz!r}; give {self.m} finite numbers ≥ 0"
-                )
-            object.__setattr__(self, "lipschitz", values)
-
-    def _one(self, x: np.ndarray) -> np.ndarray:
-        out = np.asarray(self.function(x), dtype=float).reshape(-1)
-        if out.shape != (self.m,) or not np.isfinite(out).all():
-            raise LawError(
-                f"FunctionLaw {self.name!r}: function(x) at x={x.tolist()} gave "
-                f"{out.tolist()}; expected {self.m} finite numbers"
-            )
-        return out
-
-    def __call__(self, x: Any) -> np.ndarray:
-        """``γ(x)`` for ``x`` (n,) or a batch (N, n)."""
-        xs = _states(x, self.n, f"FunctionLaw {self.name!r}")
-        if xs.ndim == 1:
-            return self._one(xs)
-        if not self.vectorized:
-            return np.array([self._one(row) for row in xs]).reshape(xs.shape[0], self.m)
-        out = np.asarray(self.function(xs), dtype=float).reshape(xs.shape[0], -1)
-        if out.shape != (xs.shape[0], self.m) or not np.isfinite(out).all():
-            raise LawError(
-                f"FunctionLaw {self.name!r}: vectorized function gave shape {out.shape} "
-                f"(or non-finite values); expected ({xs.shape[0]}, {self.m})"
-            )
-        return out
-
-    def jacobian(self, x: Any) -> np.ndarray:
-        """``∂γ/∂x`` (m, n): analytic if given, else central differences; (N, m, n) for a batch."""
-        xs = _states(x, self.n, f"FunctionLaw {self.name!r}.jacobian")
-        if xs.ndim == 2:
-            return np.array([self.jacobian(row) for row in xs]).reshape(-1, self.m, self.n)
-        if self.jacobian_function is None:
-            return central_difference_jacobian(self._one, xs)
-        jac = np.asarray(self.jacobian_function(xs), dtype=float)
-        if jac.shape != (self.m, self.n) or not np.isfinite(jac).all():
-            raise LawError(
-                f"FunctionLaw {self.name!r}: jacobian_function gave shape {jac.shape}; "
-                f"expected ({self.m}, {self.n}) finite numbers"
-            )
-        return jac
-
-
-def _example1_feedback(x: np.ndarray) -> np.ndarray:
-    return -np.asarray(x)[..., 1:2]
-
-
-def _example1_feedback_jacobian(x: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -1.0]])
-
-
-def paper_example1_law() -> FunctionLaw:
-    """The paper's Example 1 feedback ``u = −x2`` (``L_γ = 1``).
-
-    Examples
-    --------
-    >>> paper_example1_law()([0.0, 1.0]).tolist()
-    [-1.0]
-    """
-    return FunctionLaw(
-        function=_example1_feedback,
-        jacobian_function=_example1_feedback_jacobian,
-        n=2,
-        m=1,
-        lipschitz=(1.0,),
-        vectorized=True,
-        name="paper-example-1",
-    )
-
-
-# ---------------------------------------------------------------------------
 # unicycle through its look-ahead point
+
+
+def _unicycle_lipschitz(gain: float, speed: float, lookahead: float) -> tuple[float, float]:
+    """``(L_v, L_ω)`` from the point law's gain ``‖G‖₂`` and speed bound (see UnicycleLaw)."""
+    l_v = gain * np.sqrt(1.0 + lookahead**2) + speed
+    return float(l_v), float(l_v / lookahead)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -453,7 +304,11 @@ class UnicycleLaw:
     lipschitz: tuple[float, ...] = field(init=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.point_law, Law) or (self.point_law.n, self.point_law.m) != (2, 2):
+        law = self.point_law
+        if not all(hasattr(law, a) for a in ("n", "m", "lipschitz", "jacobian")) or (
+            law.n,
+            law.m,
+        ) != (2, 2):
             raise LawError(
                 "UnicycleLaw: point_law must be a law with n = m = 2 (a planar "
                 "velocity for the look-ahead point)"
@@ -464,22 +319,21 @@ class UnicycleLaw:
         object.__setattr__(self, "lookahead", float(l))
         speed = self.speed_bound
         if speed is None:
-            domain = getattr(self.point_law, "domain", None)
+            domain = getattr(law, "domain", None)
             if domain is None:
                 raise LawError(
                     "UnicycleLaw: give speed_bound (a bound on ‖point_law(p)‖), or "
                     "a point law with a domain"
                 )
-            speed = float(np.linalg.norm(self.point_law(domain), axis=1).max())
+            speed = float(np.linalg.norm(law(domain), axis=1).max())
         if not (np.isfinite(speed) and speed >= 0):
             raise LawError(f"UnicycleLaw: speed_bound={speed!r}; give a finite number ≥ 0")
         object.__setattr__(self, "speed_bound", float(speed))
-        if isinstance(self.point_law, AffineLaw):
-            gain = float(np.linalg.norm(self.point_law.K, 2))
+        if isinstance(law, AffineLaw):
+            gain = float(np.linalg.norm(law.K, 2))
         else:
-            gain = float(np.sqrt(np.sum(np.square(self.point_law.lipschitz))))
-        l_v = gain * np.sqrt(1.0 + self.lookahead**2) + float(speed)
-        object.__setattr__(self, "lipschitz", (float(l_v), float(l_v / self.lookahead)))
+            gain = float(np.sqrt(np.sum(np.square(law.lipschitz))))
+        object.__setattr__(self, "lipschitz", _unicycle_lipschitz(gain, speed, self.lookahead))
 
     @property
     def n(self) -> int:
@@ -503,7 +357,7 @@ class UnicycleLaw:
 
     def __call__(self, x: Any) -> np.ndarray:
         """``(v, ω)`` for a state ``(x, y, θ)`` (3,) or a batch (N, 3)."""
-        xs = _states(x, 3, "UnicycleLaw")
+        xs = checked_states(x, 3, "UnicycleLaw")
         cos, sin, _, w = self._point_and_velocity(xs)
         v = cos * w[..., 0] + sin * w[..., 1]
         omega = (-sin * w[..., 0] + cos * w[..., 1]) / self.lookahead
@@ -511,7 +365,7 @@ class UnicycleLaw:
 
     def jacobian(self, x: Any) -> np.ndarray:
         """``∂(v, ω)/∂(x, y, θ)``, shape (2, 3) (or (N, 2, 3))."""
-        xs = _states(x, 3, "UnicycleLaw.jacobian")
+        xs = checked_states(x, 3, "UnicycleLaw.jacobian")
         single = xs.ndim == 1
         xb = np.atleast_2d(xs)
         cos, sin, p, w = self._point_and_velocity(xb)
@@ -526,3 +380,39 @@ class UnicycleLaw:
         jac[:, 0, 2] += -sin * w[:, 0] + cos * w[:, 1]
         jac[:, 1, 2] += (-cos * w[:, 0] - sin * w[:, 1]) / l
         return jac[0] if single else jac
+
+
+def unicycle_laws(point_laws: Sequence[AffineLaw], lookahead: float) -> tuple[UnicycleLaw, ...]:
+    """:class:`UnicycleLaw` objects for many affine point laws with domains, in one batch.
+
+    Equal to ``UnicycleLaw(point_law=law, lookahead=lookahead)`` for each law
+    (speed bounds from the domain vertices, gains ``‖K‖₂``), computed
+    vectorized: an FTS for a unicycle holds tens of thousands of them.
+
+    Examples
+    --------
+    >>> point = AffineLaw(K=np.zeros((2, 2)), k=[1.0, 0.0], domain=[[0, 0], [1, 0], [0, 1]])
+    >>> unicycle_laws([point], 0.5)[0].lipschitz
+    (1.0, 2.0)
+    """
+    if not point_laws:
+        return ()
+    first = UnicycleLaw(point_law=point_laws[0], lookahead=lookahead)  # validates the options
+    if not all(isinstance(law, AffineLaw) and law.domain is not None for law in point_laws):
+        raise LawError("unicycle_laws: every point law must be an AffineLaw with a domain")
+    K = np.stack([law.K for law in point_laws])
+    k = np.stack([law.k for law in point_laws])
+    domains = np.stack([law.domain for law in point_laws])
+    if K.shape[1:] != (2, 2):
+        raise LawError(f"unicycle_laws: point laws have K of shape {K.shape[1:]}; expected (2, 2)")
+    speeds = np.linalg.norm(np.einsum("emn,evn->evm", K, domains) + k[:, None], axis=2).max(1)
+    gains = np.linalg.norm(K, 2, axis=(1, 2))
+    laws = [first]
+    for law, gain, speed in zip(point_laws[1:], gains[1:], speeds[1:], strict=True):
+        obj = object.__new__(UnicycleLaw)
+        object.__setattr__(obj, "point_law", law)
+        object.__setattr__(obj, "lookahead", first.lookahead)
+        object.__setattr__(obj, "speed_bound", float(speed))
+        object.__setattr__(obj, "lipschitz", _unicycle_lipschitz(gain, speed, first.lookahead))
+        laws.append(obj)
+    return tuple(laws)

@@ -92,7 +92,7 @@ from abstraction.hvs import (
     simplex_geometry,
     vertex_conditions,
 )
-from abstraction.laws import UnicycleLaw, affine_laws, interpolation_coefficients
+from abstraction.laws import affine_laws, interpolation_coefficients, unicycle_laws
 
 __all__ = [
     "CertifiedTransitions",
@@ -305,7 +305,7 @@ def fts_from_certificates(partition: Any, certified: CertifiedTransitions) -> FT
     vertices = np.asarray(partition.points, dtype=float)[np.asarray(partition.simplices)]
     laws: tuple[Any, ...] = affine_laws(certified.K, certified.k, vertices[certified.sources])
     if certified.lookahead is not None:
-        laws = tuple(UnicycleLaw(point_law=law, lookahead=certified.lookahead) for law in laws)
+        laws = unicycle_laws(laws, certified.lookahead)
     return FTS(
         labels=partition.labels,
         sources=certified.sources,

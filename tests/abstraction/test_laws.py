@@ -16,6 +16,7 @@ from abstraction.laws import (
     affine_laws,
     interpolation_coefficients,
     paper_example1_law,
+    unicycle_laws,
 )
 
 seeds = st.integers(0, 2**32 - 1)
@@ -195,6 +196,20 @@ def test_unicycle_law_jacobian_lipschitz_and_bounds(seed):
     Y = X + 1e-3 * rng.normal(size=X.shape)
     quotient = np.abs(law(X) - law(Y)) / np.linalg.norm(X - Y, axis=1)[:, None]
     assert (quotient <= np.array(law.lipschitz) * (1 + 1e-6)).all()
+
+
+def test_unicycle_batch_constructor_matches_the_validated_one():
+    rng = np.random.default_rng(4)
+    points = [random_point_law(rng) for _ in range(5)]
+    batch = unicycle_laws(points, 0.3)
+    X = rng.normal(size=(6, 3))
+    for law, point in zip(batch, points, strict=True):
+        ref = UnicycleLaw(point_law=point, lookahead=0.3)
+        assert law.lipschitz == pytest.approx(ref.lipschitz, rel=1e-12)
+        assert law.speed_bound == pytest.approx(ref.speed_bound, rel=1e-12)
+        np.testing.assert_array_equal(law(X), ref(X))
+    with pytest.raises(LawError, match="domain"):
+        unicycle_laws([points[0], AffineLaw(K=np.eye(2), k=[0, 0])], 0.3)
 
 
 @pytest.mark.parametrize(
