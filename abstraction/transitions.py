@@ -197,7 +197,11 @@ def certify_transitions(
         With input bounds.  A unicycle needs a planar partition (of its
         look-ahead point).
     margin : float
-        Minimum certified slack ``σ = μ`` (state units per time unit).
+        Minimum certified slack ``σ = μ`` (state units per time unit).  Where
+        the drift must be compensated differently at the vertices of a cell
+        of smallest height ``h``, this slack takes gains of about
+        ``margin / h``; so cells thinner than ``margin / max_gain`` may get
+        laws with gains above ``max_gain`` (lower ``margin`` to avoid that).
     input_reserve : float
         Fraction of the input set kept in reserve (inputs stay in the copy of
         ``U`` shrunk by this factor toward its centre).

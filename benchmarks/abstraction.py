@@ -11,9 +11,14 @@ extrapolated linearly to all of them:
 * ``per_transition_linprog``: the same vertex LPs, one ``scipy.optimize.linprog``
   (HiGHS) call per transition and pass — what a straightforward implementation
   does (TuLiP-style); reported as ``speedup_vs_per_transition_linprog``;
-* ``block_highs``: all vertex LPs of the sample stacked into one sparse HiGHS LP
-  per pass (``lp_method="highs"``); HiGHS time grows faster than linearly in
-  the block count, so the extrapolation flatters it.
+* ``block_highs``: all vertex LPs of a 10× larger sample stacked into one
+  sparse HiGHS LP per pass (``lp_method="highs"``); HiGHS time grows faster
+  than linearly in the block count, so the extrapolation flatters it.
+
+The table also shows the median and 99th percentile of the laws' largest
+Lipschitz constant ``max_i L_γ^i`` (the event trigger's concern); the maximum
+is in the JSON (it comes from the thinnest cells, see ``margin`` and
+``max_gain`` in :mod:`abstraction.transitions`).
 
 Scene: workspace ``[0, 10]²`` contracted by ε = 0.1; ten fixed polytopic
 regions, five to be entered (ε-contracted, atoms ``*_in``) and five to be
@@ -147,6 +152,7 @@ def run(repeats, sample):
                 "speedup_vs_block_highs": per_block * n_candidates / fts_seconds,
                 "baseline_sample": sample,
                 "median_law_lipschitz": float(np.median(gains)),
+                "p99_law_lipschitz": float(np.quantile(gains, 0.99)),
                 "max_law_lipschitz": float(np.max(gains)),
                 "median_exit_time_bound": float(np.median(fts.time_bounds[exits])),
                 "repeats": repeats,
@@ -163,7 +169,8 @@ def main(argv=None):
     rows = run(args.repeats, args.sample)
     header = (
         f"{'dynamics':<22}{'cells':>7}{'trans.':>8}{'part s':>8}{'FTS s':>8}{'total s':>9}"
-        f"{'cells/s':>9}{'target':>8}{'method':>25}{'×linprog':>10}{'×block':>8}{'max Lγ':>8}"
+        f"{'cells/s':>9}{'target':>8}{'method':>25}{'×linprog':>10}{'×block':>8}"
+        f"{'med Lγ':>8}{'p99 Lγ':>8}"
     )
     print(header)
     print("-" * len(header))
@@ -174,7 +181,7 @@ def main(argv=None):
             f"{r['partition_seconds']:>8.2f}{r['transitions_seconds']:>8.2f}{r['seconds']:>9.2f}"
             f"{r['cells_per_second']:>9.0f}{target:>8}{r['lp_method']:>25}"
             f"{r['speedup_vs_per_transition_linprog']:>10.0f}{r['speedup_vs_block_highs']:>8.1f}"
-            f"{r['max_law_lipschitz']:>8.2f}"
+            f"{r['median_law_lipschitz']:>8.2f}{r['p99_law_lipschitz']:>8.2f}"
         )
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(rows, indent=2) + "\n")
