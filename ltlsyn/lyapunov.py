@@ -27,10 +27,21 @@ where they came from:
     sampled along the reference trajectory (:func:`estimate_constants`).  This is an
     **estimate**: it holds for the linearisation at the sampled points only (the
     remainder ``f̃`` and the points between samples are not covered).
+
+Local laws of a plan are often not exponentially stable (an exit law of constant
+velocity has ``K = 0``), so Assumption "AS:exp" fails, but each law acts for a
+bounded time and the reference restarts at every switch.  :func:`horizon_gain`
+gives the finite-horizon version of Proposition "pr:e" for linear error dynamics
+``ė = A e − δ``: ``‖e(t)‖ ≤ ∫_0^t ‖e^{A(t−s)}‖ ‖δ(s)‖ ds ≤ G(T) sup ‖δ‖`` on ``[0, T]``
+with ``G(T) = (e^{μT} − 1)/μ`` (``T`` when ``μ = 0``) and ``μ = λmax((A + Aᵀ)/2)``
+the logarithmic norm (``‖e^{As}‖₂ ≤ e^{μ s}``).  :class:`HorizonGain` offers the
+same ``ratio``/``gain``/``threshold`` as :class:`LyapunovConstants`, so triggers
+accept either.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,6 +53,8 @@ from ltlsyn.exceptions import SimulationError, StabilityError, TriggerError
 
 __all__ = [
     "LyapunovConstants",
+    "HorizonGain",
+    "horizon_gain",
     "unit_constants",
     "lyapunov_constants",
     "closed_loop_jacobian",
@@ -237,7 +250,7 @@ def lyapunov_constants(A: Any, *, Q: Any = None) -> LyapunovConstants:
         )
     spectrum = np.linalg.eigvals(A)
     worst = float(np.max(spectrum.real))
-    if worst >= 0.0:
+    if worst >= -1e-12 * max(1.0, float(np.abs(A).max())):  # round-off counts as 0
         raise StabilityError(
             f"{where}: the error matrix is not Hurwitz (largest real part of an eigenvalue "
             f"{worst:.3g} ≥ 0), so Assumption 'AS:exp' fails and no quadratic Lyapunov "
@@ -258,6 +271,79 @@ def lyapunov_constants(A: Any, *, Q: Any = None) -> LyapunovConstants:
         note="from AᵀP + PA = −Q for the linear error dynamics ė = A e",
         P=P,
         Q=Q,
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class HorizonGain:
+    """``sup_{[0,T]} ‖e‖ ≤ gain · sup ‖δ‖`` for ``ė = A e − δ``, ``e(0) = 0``, over a horizon ``T``.
+
+    Parameters
+    ----------
+    gain : float
+        ``G(T) > 0``.
+    horizon : float
+        ``T``.
+    log_norm : float
+        ``μ = λmax((A + Aᵀ)/2)``.
+    estimated : bool
+        True when the error dynamics were not verified to be linear.
+    note : str
+        How it was obtained.
+
+    Examples
+    --------
+    >>> g = HorizonGain(gain=2.0, horizon=2.0, log_norm=0.0)
+    >>> g.ratio, g.threshold(0.1), g.source
+    (0.5, 0.05, 'horizon')
+    """
+
+    gain: float
+    horizon: float
+    log_norm: float
+    estimated: bool = False
+    note: str = ""
+    source: str = "horizon"
+
+    def __post_init__(self) -> None:
+        for name in ("gain", "horizon"):
+            object.__setattr__(self, name, _positive(getattr(self, name), name, "HorizonGain"))
+
+    @property
+    def ratio(self) -> float:
+        """``1/G(T)``: the factor with ``ε1 = ratio · ε``."""
+        return 1.0 / self.gain
+
+    def threshold(self, eps: float) -> float:
+        """The δ-threshold ``ε1 = ε / G(T)``."""
+        return _positive(eps, "eps", "HorizonGain.threshold") / self.gain
+
+
+def horizon_gain(A: Any, horizon: float) -> HorizonGain:
+    """Finite-horizon gain ``G(T) = (e^{μT} − 1)/μ`` of ``ė = A e − δ`` (no stability needed).
+
+    ``μ = λmax((A + Aᵀ)/2)`` is the logarithmic norm, so ``‖e^{As}‖₂ ≤ e^{μ s}`` and
+    ``‖e(t)‖ ≤ ∫_0^t e^{μ(t−s)} ds · sup ‖δ‖ ≤ G(T) sup ‖δ‖`` for ``t ≤ T``: a theorem for
+    linear error dynamics on a bounded horizon (a plan step with a time bound).
+
+    Examples
+    --------
+    >>> horizon_gain([[0.0, 0.0], [0.0, 0.0]], 3.0).gain
+    3.0
+    >>> round(horizon_gain([[-1.0, 0.0], [0.0, -1.0]], 50.0).gain, 9)
+    1.0
+    """
+    A = _square_matrix(A, "A", "horizon_gain")
+    horizon = _positive(horizon, "horizon", "horizon_gain")
+    mu = float(np.linalg.eigvalsh(0.5 * (A + A.T))[-1])
+    x = mu * horizon
+    # (e^{μT} − 1)/μ = T · expm1(x)/x, stable near μ = 0
+    gain = horizon * (math.expm1(x) / x if abs(x) > 1e-12 else 1.0 + 0.5 * x)
+    return HorizonGain(
+        gain=gain,
+        horizon=horizon,
+        log_norm=mu,
+        note=f"finite-horizon gain over T = {horizon:.4g} from the logarithmic norm μ = {mu:.4g}",
     )
 
 

@@ -52,6 +52,8 @@ class LegRecord:
         The plan step's cells and FTS transition (None for a global law).
     exited : bool
         True when the leg ended by crossing its exit facet.
+    trigger : str
+        The trigger used on this leg (thresholds differ per law).
     """
 
     index: int
@@ -61,6 +63,7 @@ class LegRecord:
     next_cell: int | None = None
     transition: int | None = None
     exited: bool = False
+    trigger: str = ""
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -86,8 +86,10 @@ class SimulationOptions:
     self_loop_time : float
         Time spent on a self-loop step of a plan.
     step_timeout : float
-        A plan step that has not crossed its exit facet after ``step_timeout`` times
-        its FTS time bound (or after ``max_step_time`` without one) is an error.
+        Safety factor on a plan step's time limit ``T_e (1 + ε/h)`` (``T_e`` the FTS time
+        bound, ``h`` the height of the cell over its exit facet): a step that has not
+        crossed its exit facet by then is an error.  The limit is also the horizon of
+        ``constants="horizon"`` (``max_step_time`` when the FTS has no time bound).
     max_step_time : float
         Step time limit when the FTS has no time bound.
     """
@@ -100,7 +102,7 @@ class SimulationOptions:
     zeno_floor: float = 1e-7
     max_events: int = 100_000
     self_loop_time: float = 5.0
-    step_timeout: float = 2.0
+    step_timeout: float = 1.5
     max_step_time: float = 1000.0
 
     def __post_init__(self) -> None:
@@ -372,7 +374,9 @@ class _Engine:
         description = ""
         for index, leg in enumerate(legs):
             self.active_trigger = (
-                design.for_law(self.dyn, leg.law, t, z[n:], coordinates=self.coords)
+                design.for_law(
+                    self.dyn, leg.law, t, z[n:], coordinates=self.coords, horizon=leg.duration
+                )
                 if isinstance(design, TriggerDesign)
                 else design
             )
@@ -422,6 +426,7 @@ class _Engine:
                     next_cell=leg.next_cell,
                     transition=leg.transition,
                     exited=exited,
+                    trigger=self.active_trigger.describe(),
                 )
             )
         return self._result(description, eps)
@@ -462,7 +467,11 @@ def _state(x: Any, n: int, where: str) -> np.ndarray:
 
 
 def _trigger_eps(trigger: Any) -> float | None:
-    return getattr(trigger, "eps", None) or getattr(getattr(trigger, "trigger", None), "eps", None)
+    """The ε a trigger (or design, or delay-tolerant wrapper) was made for, if known."""
+    eps = getattr(trigger, "eps", None)
+    if eps is None:
+        eps = getattr(getattr(trigger, "trigger", None), "eps", None)
+    return eps
 
 
 def simulate(
@@ -524,10 +533,11 @@ def simulate(
     coords = coordinates if coordinates is not None else coordinates_for(dyn)
     engine = _Engine(dyn, trigger, delays, coords, opts)
     legs = [_Leg(law=law, duration=horizon, must_exit=False)]
-    return engine.run(legs, x0, t, trigger, _trigger_eps(trigger) or getattr(trigger, "eps", None))
+    return engine.run(legs, x0, t, trigger, _trigger_eps(trigger))
 
 
-def _exit_plane(partition: Any, cell: int, next_cell: int) -> tuple[np.ndarray, float]:
+def _exit_facet(partition: Any, cell: int, next_cell: int) -> tuple[np.ndarray, float, float]:
+    """Unit outward normal, offset and height (distance of the opposite vertex) of the exit."""
     neighbours = np.asarray(partition.neighbours)
     hits = np.nonzero(neighbours[cell] == next_cell)[0]
     if hits.size == 0:
@@ -536,9 +546,28 @@ def _exit_plane(partition: Any, cell: int, next_cell: int) -> tuple[np.ndarray, 
             "the plan does not fit this FTS"
         )
     planes = partition.facet_planes()
-    normals, offsets = planes.normals, planes.offsets
     facet = int(hits[0])
-    return np.array(normals[cell, facet], dtype=float), float(offsets[cell, facet])
+    normal = np.array(planes.normals[cell, facet], dtype=float)
+    offset = float(planes.offsets[cell, facet])
+    apex = np.asarray(partition.points[partition.simplices[cell, facet]], dtype=float)
+    return normal, offset, offset - float(normal @ apex)
+
+
+def _step_time_limit(
+    bound: float, height: float, eps: float | None, opts: SimulationOptions
+) -> float:
+    """How long a plan step may take before its exit is overdue.
+
+    The FTS bound ``T_e = h/μ`` lets the reference reach the exit hyperplane from
+    anywhere in the cell (it gains at least ``μ = h/T_e`` on the facet's normal per unit
+    time).  ``x_e`` is only within ε of the reference, so it is certain to have crossed
+    once the reference is ε beyond: ``T_e (1 + ε/h)``, times the safety factor
+    ``step_timeout``.
+    """
+    if not math.isfinite(bound):
+        return opts.max_step_time
+    margin = 1.0 + (eps or 0.0) / height if height > 0 else 1.0
+    return opts.step_timeout * bound * margin
 
 
 def simulate_plan(
@@ -614,6 +643,7 @@ def simulate_plan(
             f"simulate_plan: the initial state's {coords.name} {np.round(y0, 9).tolist()} lies "
             f"outside the plan's first cell {first} (by {outside:.3g}); start inside it"
         )
+    eps = _trigger_eps(trigger)
     legs = []
     for step in steps:
         cell, nxt, edge = int(step.cell), int(step.next_cell), int(step.transition)
@@ -631,22 +661,17 @@ def simulate_plan(
             )
             continue
         bound = math.inf if fts.time_bounds is None else float(fts.time_bounds[edge])
-        limit = opts.step_timeout * bound if math.isfinite(bound) else opts.max_step_time
+        normal, offset, height = _exit_facet(partition, cell, nxt)
         legs.append(
             _Leg(
                 law=law,
-                duration=limit,
+                duration=_step_time_limit(bound, height, eps, opts),
                 must_exit=True,
-                plane=_exit_plane(partition, cell, nxt),
+                plane=(normal, offset),
                 cell=cell,
                 next_cell=nxt,
                 transition=edge,
             )
         )
     engine = _Engine(dyn, trigger, delays, coords, opts)
-    eps = (
-        getattr(trigger, "eps", None)
-        if isinstance(trigger, TriggerDesign)
-        else _trigger_eps(trigger)
-    )
     return engine.run(legs, x0, t, trigger, eps)

@@ -37,10 +37,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ltlsyn.exceptions import TriggerError
+from ltlsyn.exceptions import StabilityError, TriggerError
 from ltlsyn.lyapunov import (
+    HorizonGain,
     LyapunovConstants,
     estimate_constants,
+    horizon_gain,
     lyapunov_constants,
     unit_constants,
 )
@@ -148,7 +150,7 @@ class DeltaTrigger:
         ``ε1 > 0``.
     eps : float, optional
         The tube radius ε it was designed for (for reports).
-    constants : LyapunovConstants, optional
+    constants : LyapunovConstants or HorizonGain, optional
         The constants it was designed with (for reports).
 
     Examples
@@ -164,7 +166,7 @@ class DeltaTrigger:
 
     threshold: float
     eps: float | None = None
-    constants: LyapunovConstants | None = None
+    constants: LyapunovConstants | HorizonGain | None = None
     name: str = "delta"
 
     def __post_init__(self) -> None:
@@ -270,7 +272,7 @@ class StateDifferenceTrigger:
     alpha: float
     law_lipschitz: tuple[float, ...]
     eps: float | None = None
-    constants: LyapunovConstants | None = None
+    constants: LyapunovConstants | HorizonGain | None = None
     name: str = "state_difference"
 
     def __post_init__(self) -> None:
@@ -336,7 +338,7 @@ class KappaTrigger:
     threshold: float
     kappa: float
     eps: float | None = None
-    constants: LyapunovConstants | None = None
+    constants: LyapunovConstants | HorizonGain | None = None
     name: str = "kappa"
 
     def __post_init__(self) -> None:
@@ -392,13 +394,13 @@ class PeriodicTrigger:
         return f"periodic sampling, period = {self.period:.4g}"
 
 
-def _constants(value: Any, where: str) -> LyapunovConstants:
-    if isinstance(value, LyapunovConstants):
+def _constants(value: Any, where: str) -> LyapunovConstants | HorizonGain:
+    if isinstance(value, LyapunovConstants | HorizonGain):
         return value
     if value == "unit":
         return unit_constants()
     raise TriggerError(
-        f"{where}: constants must be LyapunovConstants or 'unit' (got {value!r}); "
+        f"{where}: constants must be LyapunovConstants, HorizonGain or 'unit' (got {value!r}); "
         "use lyapunov_constants(A) or estimate_constants(...) to compute them"
     )
 
@@ -531,7 +533,35 @@ def kappa_trigger(
 
 
 _KINDS = ("delta", "state_difference", "kappa", "periodic")
-_CONSTANT_CHOICES = ("unit", "lyapunov", "estimate")
+_CONSTANT_CHOICES = ("unit", "lyapunov", "horizon", "auto", "estimate")
+
+
+def _linear_in_state(coords: Any, dyn: Any, law: Any, t: float, x: np.ndarray) -> bool:
+    """Whether the closed-loop matrix is the same at a few nearby states (linear error)."""
+    matrix = coords.closed_loop_matrix(dyn, law, t, x)
+    probes = x + 0.1 * np.eye(x.size)[: min(x.size, 3)]
+    return all(
+        np.allclose(coords.closed_loop_matrix(dyn, law, t, p), matrix, rtol=1e-9, atol=1e-12)
+        for p in probes
+    )
+
+
+def _mark_estimated(c: Any, why: str) -> Any:
+    if isinstance(c, HorizonGain):
+        return HorizonGain(
+            gain=c.gain, horizon=c.horizon, log_norm=c.log_norm, estimated=True, note=why
+        )
+    return LyapunovConstants(
+        c1=c.c1,
+        c2=c.c2,
+        c3=c.c3,
+        c4=c.c4,
+        source=c.source,
+        estimated=True,
+        note=why,
+        P=c.P,
+        Q=c.Q,
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -539,7 +569,8 @@ class TriggerDesign:
     """How to build a trigger for each local law of a plan.
 
     A plan's steps use different laws, so thresholds differ per step: the
-    simulator calls :meth:`for_law` at the start of each step.
+    simulator calls :meth:`for_law` at the start of each step, with the step's
+    longest allowed duration as ``horizon``.
 
     Parameters
     ----------
@@ -547,12 +578,18 @@ class TriggerDesign:
         Which trigger.
     eps : float, optional
         Tube radius ε (all kinds but periodic).
-    constants : {"lyapunov", "unit", "estimate"} or LyapunovConstants
+    constants : {"lyapunov", "horizon", "auto", "unit", "estimate"} or given constants
         ``"lyapunov"``: :func:`~ltlsyn.lyapunov.lyapunov_constants` of the closed-loop
-        matrix in tube coordinates at the step's start state (exact for linear error
-        dynamics; when the matrix differs at nearby points the constants are marked
-        estimated); ``"estimate"``: :func:`~ltlsyn.lyapunov.estimate_constants` along
-        the reference over ``estimate_horizon``; ``"unit"``: the paper's choice.
+        matrix in tube coordinates at the step's start state (needs it Hurwitz);
+        ``"horizon"``: :func:`~ltlsyn.lyapunov.horizon_gain` of that matrix over the
+        step's horizon (no stability needed: exit laws of constant velocity have
+        ``K = 0``); ``"auto"``: whichever of the two gives the larger ε1.  These are
+        exact for linear error dynamics; when the matrix differs at nearby points they
+        are marked estimated.  ``"estimate"``:
+        :func:`~ltlsyn.lyapunov.estimate_constants` along the reference over
+        ``estimate_horizon``; ``"unit"``: the paper's choice.  A
+        :class:`~ltlsyn.lyapunov.LyapunovConstants` or
+        :class:`~ltlsyn.lyapunov.HorizonGain` is used as given.
     period : float, optional
         The period (periodic only).
     lo, hi : array_like, optional
@@ -587,12 +624,12 @@ class TriggerDesign:
             raise TriggerError(f"{where}: kind {self.kind!r} needs eps > 0")
         _positive(self.eps, "eps", where)
         if (
-            not isinstance(self.constants, LyapunovConstants)
+            not isinstance(self.constants, LyapunovConstants | HorizonGain)
             and self.constants not in _CONSTANT_CHOICES
         ):
             raise TriggerError(
-                f"{where}: constants {self.constants!r} must be LyapunovConstants or one of "
-                f"{_CONSTANT_CHOICES}"
+                f"{where}: constants {self.constants!r} must be LyapunovConstants, HorizonGain "
+                f"or one of {_CONSTANT_CHOICES}"
             )
         if self.kind in ("state_difference", "kappa") and (self.lo is None or self.hi is None):
             raise TriggerError(
@@ -601,11 +638,22 @@ class TriggerDesign:
             )
 
     def constants_for(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = None
-    ) -> LyapunovConstants:
-        """The constants this design uses for ``law`` from state ``x`` at time ``t``."""
+        self,
+        dyn: Any,
+        law: Any,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: Any = None,
+        horizon: float | None = None,
+    ) -> LyapunovConstants | HorizonGain:
+        """The constants this design uses for ``law`` from state ``x`` at time ``t``.
+
+        ``horizon`` is the longest time the law can act (needed by ``"horizon"``; used
+        by ``"auto"`` when given).
+        """
         coords = coordinates if coordinates is not None else coordinates_for(dyn)
-        if isinstance(self.constants, LyapunovConstants):
+        if isinstance(self.constants, LyapunovConstants | HorizonGain):
             return self.constants
         if self.constants == "unit":
             return unit_constants()
@@ -620,35 +668,51 @@ class TriggerDesign:
                 jacobian=lambda s, y: coords.closed_loop_matrix(dyn, law, s, y),
             )
         matrix = coords.closed_loop_matrix(dyn, law, t, x)
-        result = lyapunov_constants(matrix)
-        probes = x + 0.1 * np.eye(x.size)[: min(x.size, 3)]
-        linear = all(
-            np.allclose(coords.closed_loop_matrix(dyn, law, t, p), matrix, rtol=1e-9, atol=1e-12)
-            for p in probes
-        )
-        if linear:
-            return result
-        return LyapunovConstants(
-            c1=result.c1,
-            c2=result.c2,
-            c3=result.c3,
-            c4=result.c4,
-            source="lyapunov",
-            estimated=True,
-            note="Lyapunov equation of the closed-loop Jacobian at the step's start state; "
-            "the closed loop is not linear, so this is an estimate",
-            P=result.P,
-            Q=result.Q,
+        if self.constants == "horizon" and (horizon is None or not math.isfinite(horizon)):
+            raise TriggerError(
+                "TriggerDesign: constants 'horizon' needs a finite horizon (the step's time "
+                "bound); use 'lyapunov' for a law that acts forever"
+            )
+        options: list[LyapunovConstants | HorizonGain] = []
+        if self.constants in ("horizon", "auto") and horizon is not None and math.isfinite(horizon):
+            options.append(horizon_gain(matrix, horizon))
+        if self.constants == "lyapunov" or (self.constants == "auto" and not options):
+            try:
+                options.append(lyapunov_constants(matrix))
+            except StabilityError as exc:
+                raise StabilityError(
+                    f"{exc}. A plan's exit laws often have K = 0; constants='horizon' or "
+                    "'auto' use the finite-horizon gain over the step's time limit instead"
+                ) from None
+        elif self.constants == "auto":
+            try:
+                options.append(lyapunov_constants(matrix))
+            except StabilityError:
+                pass
+        best = max(options, key=lambda c: c.ratio)
+        if _linear_in_state(coords, dyn, law, t, x):
+            return best
+        return _mark_estimated(
+            best,
+            f"{best.note}; the closed loop is not linear (matrix taken at the step's start "
+            "state), so this is an estimate",
         )
 
     def for_law(
-        self, dyn: Any, law: Any, t: float, x: Any, *, coordinates: Any = None
+        self,
+        dyn: Any,
+        law: Any,
+        t: float,
+        x: Any,
+        *,
+        coordinates: Any = None,
+        horizon: float | None = None,
     ) -> DeltaTrigger | StateDifferenceTrigger | KappaTrigger | PeriodicTrigger:
         """The trigger for ``law``, designed at the step's start ``(t, x)``."""
         if self.kind == "periodic":
             return PeriodicTrigger(period=float(self.period))
         coords = coordinates if coordinates is not None else coordinates_for(dyn)
-        c = self.constants_for(dyn, law, t, x, coordinates=coords)
+        c = self.constants_for(dyn, law, t, x, coordinates=coords, horizon=horizon)
         if self.kind == "delta":
             return delta_trigger(self.eps, constants=c)
         if self.kind == "state_difference":

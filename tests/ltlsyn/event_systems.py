@@ -197,3 +197,26 @@ def strip_single_integrator():
 
 def strip_unicycle(lookahead=0.2):
     return Unicycle(lookahead=lookahead, v_max=3.0, omega_max=20.0)
+
+
+def certified_route(
+    dyn, *, bounds=((0.0, 4.0), (0.0, 2.0)), size=0.7, start=(0.3, 0.3), goal=(3.7, 1.7)
+):
+    """A plan on an FTS certified by abstraction.transitions.build_fts: the shortest route
+    (by cell centres) from the cell of `start` to the cell of `goal`, then its self-loop."""
+    import networkx as nx
+
+    from abstraction.partition import partition
+    from abstraction.polytope import box
+    from abstraction.transitions import build_fts
+
+    part = partition(box(bounds), {}, max_cell_size=size)
+    fts = build_fts(part, dyn)
+    graph = nx.DiGraph()
+    for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True):
+        if s != t:
+            graph.add_edge(s, t, weight=float(np.linalg.norm(part.centres[s] - part.centres[t])))
+    first, last = int(part.locate(start)), int(part.locate(goal))
+    path = nx.shortest_path(graph, first, last, weight="weight")
+    steps = tuple(Step(a, b, fts.transition(a, b)) for a, b in zip(path, path[1:], strict=False))
+    return fts, StripPlan(prefix=steps, cycle=(Step(last, last, fts.transition(last, last)),))

@@ -1,7 +1,9 @@
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 from abstraction.dynamics import InputAffine
 from abstraction.laws import FunctionLaw
@@ -10,6 +12,7 @@ from ltlsyn.lyapunov import (
     LyapunovConstants,
     closed_loop_jacobian,
     estimate_constants,
+    horizon_gain,
     lyapunov_constants,
     unit_constants,
 )
@@ -155,3 +158,36 @@ def test_estimate_rejects_a_bad_horizon():
     dyn, law, x0 = example1()
     with pytest.raises(TriggerError, match="horizon"):
         estimate_constants(dyn, law, x0, horizon=-1.0)
+
+
+@settings(max_examples=100)
+@given(stable_linear(), st.floats(0.1, 5.0), st.floats(-1.0, 1.0))
+def test_horizon_gain_bounds_the_integral_of_the_matrix_exponential(case, horizon, shift):
+    # G(T) ≥ ∫_0^T ‖e^{As}‖₂ ds (trapezoid on a fine grid), for stable and unstable A
+    A = case.closed_loop + shift * np.eye(case.closed_loop.shape[0])
+    g = horizon_gain(A, horizon)
+    s = np.linspace(0.0, horizon, 201)
+    norms = np.array([np.linalg.norm(expm(A * v), 2) for v in s])
+    assert g.gain >= np.trapezoid(norms, s) * (1 - 1e-3)
+    assert g.ratio == pytest.approx(1 / g.gain) and g.threshold(0.1) == pytest.approx(0.1 / g.gain)
+    assert g.log_norm == pytest.approx(np.linalg.eigvalsh(0.5 * (A + A.T))[-1])
+
+
+@pytest.mark.parametrize("mu", [-2.0, 0.0, 0.7])
+def test_horizon_gain_is_exact_for_a_multiple_of_the_identity(mu):
+    # e^{μ s} I: the integral (e^{μT} − 1)/μ is attained, and the forced error reaches it
+    T = 1.5
+    g = horizon_gain(mu * np.eye(2), T)
+    exact = T if mu == 0 else np.expm1(mu * T) / mu
+    assert g.gain == pytest.approx(exact, rel=1e-12)
+    sol = solve_ivp(
+        lambda t, e: mu * e + np.array([1.0, 0.0]), (0, T), np.zeros(2), rtol=1e-11, atol=1e-13
+    )
+    assert np.linalg.norm(sol.y[:, -1]) == pytest.approx(g.gain, rel=1e-8)
+
+
+def test_horizon_gain_rejects_bad_input():
+    with pytest.raises(TriggerError, match="horizon"):
+        horizon_gain(np.eye(2), 0.0)
+    with pytest.raises(StabilityError, match="square"):
+        horizon_gain(np.ones((2, 3)), 1.0)

@@ -25,6 +25,7 @@ from ltlsyn.triggers import (
 from tests.ltlsyn.event_systems import (
     EPS,
     STRIP_PATH,
+    certified_route,
     example1,
     example1_delta_norm,
     stable_linear,
@@ -436,3 +437,20 @@ def test_lyapunov_design_on_the_strip_is_exact():
     c = design.constants_for(dyn, fts.laws[0], 0.0, strip_start())
     assert not c.estimated
     assert c.ratio == pytest.approx(lyapunov_constants(-np.eye(2)).ratio)
+
+
+@pytest.mark.parametrize("kind", ["delta", "state_difference"])
+def test_unicycle_plan_on_a_certified_fts_keeps_the_lookahead_tube(kind):
+    # build_fts's exit laws for the look-ahead point have constant velocity (K = 0), so
+    # Assumption "AS:exp" fails; the finite-horizon gain over each step's time limit
+    # still makes the tube a theorem (ė_p = −δ_p on a bounded step).
+    uni = strip_unicycle(0.2)
+    fts, plan = certified_route(uni)
+    start = np.array([0.3 - 0.2, 0.3, 0.0])  # look-ahead point at (0.3, 0.3)
+    design = TriggerDesign(kind=kind, eps=EPS, constants="horizon", lo=[-1, -1, -20], hi=[5, 3, 20])
+    run = simulate_plan(uni, fts, plan, start, trigger=design)
+    assert all(leg.exited for leg in run.legs[:-1]) and len(run.legs) == len(plan.unroll(1))
+    assert run.tube_error <= EPS and run.min_interval > 0
+    assert run.sample_kinds.count("trigger") > 0  # the heading turns, so δ_p ≠ 0
+    p_end = uni.lookahead_point(run.final_state)
+    assert fts.partition.locate(p_end) == plan.cycle[0].cell

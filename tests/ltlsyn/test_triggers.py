@@ -245,3 +245,31 @@ def test_unit_constants_are_reused_by_designs():
     trig = design.for_law(dyn, law, 0.0, x0)
     assert isinstance(trig, KappaTrigger) and trig.threshold == EPS
     assert trig.kappa == pytest.approx(np.sqrt(2))
+
+
+def test_design_horizon_and_auto_constants():
+    fts_law = AffineLaw(K=np.zeros((2, 2)), k=[1.0, 0.0])  # constant velocity: K = 0
+    from abstraction.dynamics import single_integrator
+
+    dyn = single_integrator(2, 2.0)
+    x = np.array([0.2, 0.3])
+    with pytest.raises(StabilityError, match="Hurwitz"):
+        TriggerDesign(kind="delta", eps=EPS).constants_for(dyn, fts_law, 0.0, x, horizon=2.0)
+    with pytest.raises(TriggerError, match="finite horizon"):
+        TriggerDesign(kind="delta", eps=EPS, constants="horizon").constants_for(
+            dyn, fts_law, 0.0, x
+        )
+    g = TriggerDesign(kind="delta", eps=EPS, constants="horizon").constants_for(
+        dyn, fts_law, 0.0, x, horizon=2.0
+    )
+    assert g.source == "horizon" and g.gain == pytest.approx(2.0)  # ∫_0^2 ‖e^{0s}‖ ds
+    auto = TriggerDesign(kind="delta", eps=EPS, constants="auto")
+    assert auto.constants_for(dyn, fts_law, 0.0, x, horizon=2.0).gain == pytest.approx(2.0)
+    # for a stable law, auto picks the larger threshold: Lyapunov (gain 1) vs horizon
+    stable = AffineLaw(K=-np.eye(2), k=[0.0, 0.0])
+    long = auto.constants_for(dyn, stable, 0.0, x, horizon=100.0)
+    short = auto.constants_for(dyn, stable, 0.0, x, horizon=0.1)
+    assert long.ratio == pytest.approx(lyapunov_constants(-np.eye(2)).ratio)
+    assert short.source == "horizon" and short.gain == pytest.approx(-np.expm1(-0.1))
+    trig = auto.for_law(dyn, fts_law, 0.0, x, horizon=2.0)
+    assert trig.threshold == pytest.approx(EPS / 2.0)
