@@ -279,6 +279,27 @@ def test_single_integrator_certifies_every_facet_and_self_loop_by_both_paths():
         np.testing.assert_allclose(u_at_g, 0.0, atol=1e-12)
 
 
+def test_cells_too_thin_for_the_closed_form_fall_back_to_the_lp_path_soundly():
+    rng = np.random.default_rng(3)
+    part = random_partition(rng, 2)
+    dyn = single_integrator(2, 1.0)
+    margin = 0.3  # more than the closed form's slack on some of these cells
+    mixed = build_fts(part, dyn, margin=margin)
+    lp_only = build_fts(part, dyn, margin=margin, closed_form=False)
+    assert certify_transitions(part, dyn, margin=margin).method == "closed-form+enumeration"
+    np.testing.assert_array_equal(mixed.sources, lp_only.sources)
+    np.testing.assert_array_equal(mixed.targets, lp_only.targets)
+    for e in range(mixed.n_transitions):
+        cell, target, law = int(mixed.sources[e]), int(mixed.targets[e]), mixed.laws[e]
+        V = part.points[part.simplices[cell]]
+        if target == cell:
+            check_invariant(dyn, law, V, np.vstack([V, start_points(rng, V)]), horizon=30.0)
+            continue
+        j = int(np.flatnonzero(part.neighbours[cell] == target)[0])
+        for x0 in np.vstack([V[j], start_points(rng, V)]):
+            check_exit(dyn, law, V, j, x0, float(mixed.time_bounds[e]))
+
+
 def test_reachable_targets_give_constant_closed_loop_velocity():
     rng = np.random.default_rng(11)
     part = random_partition(rng, 2)
