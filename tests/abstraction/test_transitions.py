@@ -312,6 +312,19 @@ def test_reachable_targets_give_constant_closed_loop_velocity():
     np.testing.assert_allclose(A + cert.K[exits], 0.0, atol=1e-9)
 
 
+def test_highs_block_lp_certifies_the_same_transitions_as_enumeration():
+    rng = np.random.default_rng(12)
+    for n, underactuated in ((2, False), (2, True), (3, False)):
+        part = random_partition(rng, n)
+        dyn = random_affine(rng, n, underactuated=underactuated)
+        by_enumeration = certify_transitions(part, dyn, lp_method="enumeration")
+        by_highs = certify_transitions(part, dyn, lp_method="highs")
+        assert by_highs.method == "highs"
+        np.testing.assert_array_equal(by_enumeration.sources, by_highs.sources)
+        np.testing.assert_array_equal(by_enumeration.facets, by_highs.facets)
+        assert (by_highs.conditions.inward >= 1e-3 * (1 - 1e-6)).all()
+
+
 def test_vertex_conditions_checker_rejects_a_broken_law():
     from abstraction.hvs import simplex_geometry, vertex_conditions
 
