@@ -26,13 +26,8 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from abstraction.partition import Partition
-    from abstraction.polytope import Polytope
 
 __all__ = [
     "Mesh",
@@ -42,10 +37,6 @@ __all__ = [
     "cut",
     "keep_cells",
     "compact",
-    "BucketIndex",
-    "bucket_index",
-    "ConformityReport",
-    "check_conforming",
 ]
 
 
@@ -64,6 +55,7 @@ class Mesh:
     lo: np.ndarray
     step: np.ndarray
     counts: np.ndarray
+    mark: np.ndarray | None = None
 
     @property
     def n_cells(self) -> int:
@@ -146,13 +138,16 @@ def cubes_meeting(lo: np.ndarray, hi: np.ndarray, counts: np.ndarray, A: np.ndar
 
 
 def cells_near(mesh: Mesh, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Indices (sorted) of the cells of every cube within one cube of the box ``[lo, hi]``.
+    """Indices (sorted) of the cells of every cube within two cubes of the box ``[lo, hi]``.
 
-    A superset of the cells meeting the box and of every cell sharing an edge with one.
+    While every point lies within half a grid step of its grid position (as
+    :func:`abstraction.mesh.snap_points` keeps them), a cell meeting the box descends
+    from a cube within one cube of it, and a cell sharing an edge with that one from
+    a neighbouring cube: the result holds both.
     """
-    first = np.clip(np.floor((lo - mesh.lo) / mesh.step).astype(np.int64) - 1, 0,
+    first = np.clip(np.floor((lo - mesh.lo) / mesh.step).astype(np.int64) - 2, 0,
                     mesh.counts - 1)
-    last = np.clip(np.floor((hi - mesh.lo) / mesh.step).astype(np.int64) + 1, 0,
+    last = np.clip(np.floor((hi - mesh.lo) / mesh.step).astype(np.int64) + 2, 0,
                    mesh.counts - 1)
     if (first > last).any():
         return np.zeros(0, dtype=np.int64)
@@ -177,27 +172,40 @@ def cut(
     *,
     tol: float,
     window: tuple[np.ndarray, np.ndarray] | None = None,
+    beyond: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Mesh:
     """Split the mesh so that the selected simplices lie on one side of ``normal·x = offset``.
+
+    A straddling simplex is selected unless ``window``, ``beyond`` or ``mesh.mark``
+    rules it out.  Other simplices that share a split edge are bisected too
+    (conformity) but may still straddle.
 
     Parameters
     ----------
     mesh : Mesh
+        When ``mesh.mark`` is set, only marked simplices are selected; pieces
+        inherit the mark.
     normal : ndarray, shape (n,)
         Unit normal.
     offset : float
     tol : float
         Points with ``|normal·x − offset| <= tol`` count as on the hyperplane.
     window : (lo, hi), optional
-        Only simplices whose bounding box meets this box (inflated by ``tol``) are
-        selected (all straddling simplices when omitted).  Other simplices that
-        share a split edge are bisected too (conformity) but may still straddle.
+        Only simplices whose bounding box meets this box (inflated by ``tol``).
+    beyond : (A, b), optional
+        Only simplices whose cross-section with the hyperplane (the hull of the
+        crossing points of its edges and of its vertices on the hyperplane) is not
+        entirely on the far side ``a_i·x − b_i >= −tol`` of one of these
+        hyperplanes.  For a facet ``F = H ∩ {A x <= b}`` of a polytope, with ``(A,
+        b)`` its other facets, this keeps every simplex whose cross-section meets
+        the relative interior of ``F``.
 
     Returns
     -------
     Mesh
-        The refined mesh: old points first, then one new point per split edge;
-        each split simplex replaced by its first piece, the other pieces appended.
+        The refined mesh: old points first, then one new
+        point per split edge; each split simplex replaced by its first piece, the
+        other pieces appended.
 
     Examples
     --------
@@ -205,31 +213,54 @@ def cut(
     >>> cut(mesh, np.array([1.0, 0.0]), 0.5, tol=1e-12).n_cells
     6
     """
-    points, simplices = mesh.points, mesh.simplices
-    n = points.shape[1]
-    d = points @ normal - offset
     if window is None:
-        cand = np.arange(len(simplices))
+        near = np.arange(mesh.n_cells)
     else:
-        cand = cells_near(mesh, window[0] - tol, window[1] + tol)
-    cell_d = d[simplices[cand]]
-    straddle = cand[(cell_d.max(axis=1) > tol) & (cell_d.min(axis=1) < -tol)]
-    if straddle.size == 0:
+        near = cells_near(mesh, window[0] - tol, window[1] + tol)
+    d = mesh.points @ normal - offset
+    straddle, selected = _select(mesh.points, mesh.simplices, near, d, tol, window, beyond,
+                                 mesh.mark)
+    if selected.size == 0:
         return mesh
-    selected = straddle
-    if window is not None:
-        corners = points[simplices[straddle]]
+    return _bisect(mesh, straddle, selected, d, tol)
+
+
+def _select(points: np.ndarray, simplices: np.ndarray, near: np.ndarray, d: np.ndarray,
+            tol: float, window: tuple[np.ndarray, np.ndarray] | None,
+            beyond: tuple[np.ndarray, np.ndarray] | None,
+            mark: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The straddling cells among ``near``, and those selected for cutting (see :func:`cut`)."""
+    cell_d = d[simplices[near]]
+    straddle = near[(cell_d.max(axis=1) > tol) & (cell_d.min(axis=1) < -tol)]
+    selected = straddle if mark is None else straddle[mark[straddle]]
+    if selected.size and window is not None:
+        corners = points[simplices[selected]]
         meets = ((corners.min(axis=1) <= window[1] + tol)
                  & (corners.max(axis=1) >= window[0] - tol)).all(axis=1)
-        selected = straddle[meets]
-        if selected.size == 0:
-            return mesh
-    pairs = _local_pairs(n)
-    ends = simplices[selected][:, pairs]  # (S, n_pairs, 2)
+        selected = selected[meets]
+    if selected.size and beyond is not None and len(beyond[0]):
+        selected = selected[_section_meets(points, simplices[selected], d, tol, *beyond)]
+    return straddle, selected
+
+
+def _crossing_edges(simplices: np.ndarray, d: np.ndarray, tol: float) -> tuple[np.ndarray, ...]:
+    """End points ``(u, v)`` (``u < v``) of the edges of ``simplices`` crossing ``{d = 0}``."""
+    pairs = _local_pairs(simplices.shape[1] - 1)
+    ends = simplices[:, pairs]
     d0, d1 = d[ends[..., 0]], d[ends[..., 1]]
     crossing = ((d0 < -tol) & (d1 > tol)) | ((d0 > tol) & (d1 < -tol))
     lo_end = np.minimum(ends[..., 0], ends[..., 1])[crossing]
     hi_end = np.maximum(ends[..., 0], ends[..., 1])[crossing]
+    return lo_end, hi_end
+
+
+def _bisect(mesh: Mesh, straddle: np.ndarray, selected: np.ndarray, d: np.ndarray,
+            tol: float) -> Mesh:
+    """Split every crossing edge of the selected simplices; bisect all simplices on them."""
+    points, simplices = mesh.points, mesh.simplices
+    n = points.shape[1]
+    pairs = _local_pairs(n)
+    lo_end, hi_end = _crossing_edges(simplices[selected], d, tol)
     n_points = len(points)
     keys = np.unique(lo_end * n_points + hi_end)
     u, v = keys // n_points, keys % n_points
@@ -248,7 +279,13 @@ def cut(
     affected = straddle[rows_hit]
     big = np.iinfo(np.int64).max
     mid = np.where(is_split[rows_hit], new_index[pos[rows_hit]], big)
-    order = np.argsort(mid, axis=1, kind="stable")
+    # global bisection order: longest split edge first (ties by index), the same for
+    # every simplex sharing a face, so the induced subdivisions of the face agree
+    length = np.linalg.norm(points[v] - points[u], axis=1)
+    rank = np.empty(len(keys), dtype=np.int64)
+    rank[np.lexsort((keys, -length))] = np.arange(len(keys))
+    order = np.argsort(np.where(is_split[rows_hit], rank[pos[rows_hit]], big), axis=1,
+                       kind="stable")
     rounds = int(is_split[rows_hit].sum(axis=1).max())
     order = order[:, :rounds]
     rows = np.arange(len(affected))[:, None]
@@ -282,12 +319,31 @@ def cut(
         lo=mesh.lo,
         step=mesh.step,
         counts=mesh.counts,
+        mark=None if mesh.mark is None else np.concatenate(
+            [mesh.mark, mesh.mark[affected[parent[~is_first]]]]
+        ),
     )
+
+def _section_meets(points: np.ndarray, cells: np.ndarray, d: np.ndarray, tol: float,
+                   A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """For each cell, whether its cross-section with ``{d = 0}`` is beyond none of ``A x >= b``."""
+    n = points.shape[1]
+    pairs = _local_pairs(n)
+    u, v = cells[:, pairs[:, 0]], cells[:, pairs[:, 1]]
+    du, dv = d[u], d[v]
+    crossing = ((du < -tol) & (dv > tol)) | ((du > tol) & (dv < -tol))
+    t = np.where(crossing, du / np.where(crossing, du - dv, 1.0), 0.0)[..., None]
+    section = np.concatenate([points[u] + t * (points[v] - points[u]), points[cells]], axis=1)
+    member = np.concatenate([crossing, np.abs(d[cells]) <= tol], axis=1)
+    far = section @ A.T - b  # (S, pairs + n + 1, k)
+    far = np.where(member[..., None], far, np.inf)
+    return ~(far.min(axis=1) >= -tol).any(axis=1)
 
 
 def keep_cells(mesh: Mesh, mask: np.ndarray) -> Mesh:
     """The cells selected by ``mask`` (a boolean mask or an index array), points unchanged."""
-    return replace(mesh, simplices=mesh.simplices[mask], origin=mesh.origin[mask])
+    mark = None if mesh.mark is None else mesh.mark[mask]
+    return replace(mesh, simplices=mesh.simplices[mask], origin=mesh.origin[mask], mark=mark)
 
 
 def compact(mesh: Mesh) -> Mesh:
@@ -310,153 +366,3 @@ def compact(mesh: Mesh) -> Mesh:
     renumber[head_order] = np.arange(len(head_order))
     return replace(mesh, points=coords[head_order],
                    simplices=renumber[rep[inverse.ravel()]].reshape(mesh.simplices.shape))
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class BucketIndex:
-    """Uniform bucket grid over a mesh: bucket → cells whose inflated bbox meets it.
-
-    ``cells[indptr[k]:indptr[k+1]]`` are the cells of bucket ``k`` (C-order index
-    of a grid of ``shape`` buckets of side ``side`` from ``origin``).
-    """
-
-    origin: np.ndarray
-    side: float
-    shape: np.ndarray
-    indptr: np.ndarray
-    cells: np.ndarray
-    tol: float
-
-    def candidates(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pairs ``(point_of, cell)``: every cell that may contain each finite point of ``pts``."""
-        finite = np.isfinite(pts).all(axis=1)
-        grid = np.floor((np.where(finite[:, None], pts, 0.0) - self.origin) / self.side)
-        margin = np.ceil(self.tol / self.side)
-        inside = finite & ((grid >= -margin) & (grid <= self.shape - 1 + margin)).all(axis=1)
-        which = np.flatnonzero(inside)
-        grid = np.clip(grid[which].astype(np.int64), 0, self.shape - 1)
-        bucket = np.ravel_multi_index(tuple(grid.T), tuple(self.shape))
-        start, stop = self.indptr[bucket], self.indptr[bucket + 1]
-        counts = stop - start
-        rank = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        return np.repeat(which, counts), self.cells[np.repeat(start, counts) + rank]
-
-
-def bucket_index(points: np.ndarray, simplices: np.ndarray) -> BucketIndex:
-    """A :class:`BucketIndex` with buckets about the size of a typical cell."""
-    n = points.shape[1]
-    corners = points[simplices]
-    lo_all, hi_all = points.min(axis=0), points.max(axis=0)
-    tol = 1e-9 * max(1.0, float(np.abs(points).max()))
-    side = float(np.median((corners.max(axis=1) - corners.min(axis=1)).max(axis=1)))
-    side = max(side, float((hi_all - lo_all).max()) / 2048.0, tol)
-    shape = np.maximum(1, np.ceil((hi_all - lo_all) / side).astype(np.int64))
-    lo = np.clip(((corners.min(axis=1) - tol - lo_all) // side).astype(np.int64), 0, shape - 1)
-    hi = np.clip(((corners.max(axis=1) + tol - lo_all) // side).astype(np.int64), 0, shape - 1)
-    span = hi - lo + 1
-    counts = span.prod(axis=1)
-    cell_ids = np.repeat(np.arange(len(simplices)), counts)
-    rank = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    offset = np.zeros((len(rank), n), dtype=np.int64)
-    sp = span[cell_ids]
-    for d in range(n - 1, -1, -1):
-        offset[:, d] = rank % sp[:, d]
-        rank = rank // sp[:, d]
-    bucket = np.ravel_multi_index(tuple((lo[cell_ids] + offset).T), tuple(shape))
-    order = np.lexsort((cell_ids, bucket))
-    indptr = np.zeros(int(shape.prod()) + 1, dtype=np.int64)
-    np.cumsum(np.bincount(bucket, minlength=int(shape.prod())), out=indptr[1:])
-    return BucketIndex(origin=lo_all, side=side, shape=shape, indptr=indptr,
-                       cells=cell_ids[order], tol=tol)
-
-
-@dataclass(frozen=True, kw_only=True)
-class ConformityReport:
-    """Result of :func:`check_conforming`.
-
-    Attributes
-    ----------
-    n_interior_facets, n_boundary_facets : int
-        Facets shared by two cells (counted once) and facets of one cell.
-    folded_facets : ndarray of int, shape (k, 2)
-        ``(cell, i)`` whose neighbour across facet ``i`` lies on the same side.
-    stray_boundary_facets : ndarray of int, shape (k, 2)
-        ``(cell, i)`` with no neighbour but not on the workspace boundary (a
-        hanging vertex or a hole); empty when no workspace was given.
-    volume_gap : float or None
-        ``(Σ cell volumes − workspace volume) / workspace volume``.
-    """
-
-    n_interior_facets: int
-    n_boundary_facets: int
-    folded_facets: np.ndarray
-    stray_boundary_facets: np.ndarray
-    volume_gap: float | None
-
-    @property
-    def ok(self) -> bool:
-        """No folded or stray facet, and (when checked) the volumes add up to 1e-9."""
-        return (
-            self.folded_facets.size == 0
-            and self.stray_boundary_facets.size == 0
-            and (self.volume_gap is None or abs(self.volume_gap) <= 1e-9)
-        )
-
-
-def check_conforming(part: Partition, workspace: Polytope | None = None,
-                     *, tol: float | None = None) -> ConformityReport:
-    """Diagnose a partition: folded neighbours, stray boundary facets, volume coverage.
-
-    A partition built by :func:`partition` is conforming iff every facet either
-    has a neighbour on its other side or lies on a facet of the workspace.  (Each
-    facet bounds at most two cells: :class:`Partition` rejects more.)
-
-    Parameters
-    ----------
-    part : Partition
-    workspace : Polytope, optional
-        When given, boundary facets must lie on its boundary and the cell volumes
-        must add up to its volume.
-    tol : float, optional
-        Distance tolerance (default ``workspace.tol`` or ``1e-9`` times the scale).
-
-    Examples
-    --------
-    >>> from abstraction.partition import partition
-    >>> from abstraction.regions import box
-    >>> report = check_conforming(partition(box([[0, 1], [0, 1]]), {}, max_cell_size=0.5),
-    ...                           box([[0, 1], [0, 1]]))
-    >>> report.ok, report.n_boundary_facets
-    (True, 8)
-    """
-    if tol is None:
-        scale = max(1.0, float(np.abs(part.points).max()))
-        tol = workspace.tol if workspace is not None else 1e-9 * scale
-    planes = part.facet_planes()
-    nb = part.neighbours
-    cells, local = np.nonzero(nb >= 0)
-    others = nb[cells, local]
-    facet_sum = part.simplices[cells].sum(axis=1) - part.simplices[cells, local]
-    apex = part.simplices[others].sum(axis=1) - facet_sum
-    height = (np.einsum("ij,ij->i", planes.normals[cells, local], part.points[apex])
-              - planes.offsets[cells, local])
-    folded = np.stack([cells, local], axis=1)[height <= tol]
-    bcells, blocal = np.nonzero(nb < 0)
-    stray = np.zeros((0, 2), dtype=np.int64)
-    gap = None
-    if workspace is not None:
-        k = part.n + 1
-        cols = np.array([[j for j in range(k) if j != i] for i in range(k)])
-        verts = part.points[part.simplices[bcells][np.arange(len(bcells))[:, None],
-                                                   cols[blocal]]]  # (B, n, n)
-        dist = np.abs(np.einsum("bvn,fn->bvf", verts, workspace.A) - workspace.b)
-        on_some = (dist <= tol).all(axis=1).any(axis=1)
-        stray = np.stack([bcells, blocal], axis=1)[~on_some]
-        gap = float((part.volumes.sum() - workspace.volume) / workspace.volume)
-    return ConformityReport(
-        n_interior_facets=int(len(cells) // 2),
-        n_boundary_facets=int(len(bcells)),
-        folded_facets=folded,
-        stray_boundary_facets=stray,
-        volume_gap=gap,
-    )

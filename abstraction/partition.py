@@ -18,18 +18,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from abstraction.cutting import (
-    BucketIndex,
-    ConformityReport,
     Mesh,
-    bucket_index,
-    check_conforming,
+    cells_near,
     compact,
     cubes_meeting,
     cut,
@@ -37,6 +34,16 @@ from abstraction.cutting import (
     kuhn_grid,
 )
 from abstraction.exceptions import DimensionError, GeometryError, PartitionLimitError
+from abstraction.mesh import (
+    BucketIndex,
+    ConformityReport,
+    boundary_points,
+    bucket_index,
+    check_conforming,
+    neighbours,
+    polytope_faces,
+    snap_points,
+)
 from abstraction.regions import Polytope
 
 __all__ = [
@@ -51,40 +58,6 @@ __all__ = [
 def _readonly(arr: np.ndarray) -> np.ndarray:
     arr.flags.writeable = False
     return arr
-
-
-def _facet_keys(simplices: np.ndarray) -> np.ndarray:
-    """Sorted vertex tuples of every facet, shape ``(C·(n+1), n)``.
-
-    Row ``c·(n+1)+i`` is the facet of cell ``c`` opposite its local vertex ``i``.
-    """
-    c, k = simplices.shape
-    cols = np.array([[j for j in range(k) if j != i] for i in range(k)])
-    facets = simplices[:, cols]  # (C, n+1, n)
-    return np.sort(facets, axis=2).reshape(c * k, k - 1)
-
-
-def _neighbours(simplices: np.ndarray) -> np.ndarray:
-    """``neighbours[c, i]``: the cell sharing the facet opposite local vertex ``i`` (or -1)."""
-    c, k = simplices.shape
-    keys = _facet_keys(simplices)
-    order = np.lexsort(keys.T[::-1])
-    ordered = keys[order]
-    same = (ordered[1:] == ordered[:-1]).all(axis=1)
-    if (same[1:] & same[:-1]).any():
-        j = int(np.flatnonzero(same[1:] & same[:-1])[0])
-        cells = sorted({int(order[j]) // k, int(order[j + 1]) // k, int(order[j + 2]) // k})
-        raise GeometryError(
-            f"Partition: cells {cells} share the facet with vertices "
-            f"{ordered[j].tolist()}; a facet bounds at most two cells of a partition "
-            "(overlapping or duplicated cells?)"
-        )
-    first = order[:-1][same]
-    second = order[1:][same]
-    nb = np.full(c * k, -1, dtype=np.int64)
-    nb[first] = second // k
-    nb[second] = first // k
-    return nb.reshape(c, k)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -184,15 +157,20 @@ class Partition:
         object.__setattr__(self, "labels", labels)
         object.__setattr__(self, "region_names", names)
         vol = self.volumes
-        scale = max(1.0, float(np.ptp(pts, axis=0).max()))
-        flat = np.flatnonzero(vol <= 1e-14 * scale**n)
+        corners = pts[simp]
+        longest = np.zeros(len(simp))
+        for i in range(n + 1):
+            for j in range(i + 1, n + 1):
+                longest = np.maximum(longest, np.linalg.norm(corners[:, i] - corners[:, j], axis=1))
+        flat = np.flatnonzero(vol * math.factorial(n) <= DEGENERACY_RATIO * longest**n)
         if flat.size:
             c = int(flat[0])
             raise GeometryError(
                 f"Partition: cell {c} (points {simp[c].tolist()}) is degenerate (volume "
-                f"{vol[c]:.3g}); every cell must be a full-dimensional simplex"
+                f"{vol[c]:.3g}, longest edge {longest[c]:.3g}); every cell must be a "
+                "full-dimensional simplex"
             )
-        object.__setattr__(self, "neighbours", _readonly(_neighbours(simp)))
+        object.__setattr__(self, "neighbours", _readonly(neighbours(simp)))
 
     @property
     def n(self) -> int:
@@ -312,6 +290,13 @@ class Partition:
         return np.array([c for c, lab in enumerate(self.labels) if name in lab], dtype=np.int64)
 
 
+#: A cell is degenerate when ``n! · volume <= DEGENERACY_RATIO · (longest edge)^n``.
+DEGENERACY_RATIO = 1e-13
+
+#: Before cutting, grid points move at most this fraction of the grid step onto nearby
+#: region faces (:func:`abstraction.mesh.snap_points`).
+SNAP_FRACTION = 0.25
+
 def _check_inputs(workspace: Any, regions: Any, max_cell_size: Any, max_cells: Any) -> float:
     if not isinstance(workspace, Polytope):
         raise GeometryError(
@@ -351,6 +336,42 @@ def _limit_error(count: int, max_cells: int, size: float, stage: str) -> Partiti
     )
 
 
+def _check_count(mesh: Mesh, max_cells: int, size: float, what: str) -> None:
+    if mesh.n_cells > max_cells:
+        raise _limit_error(mesh.n_cells, max_cells, size, f"cutting by {what} gave")
+
+
+def _settle(mesh: Mesh, poly: Polytope, tol: float, max_cells: int, size: float,
+            what: str) -> Mesh:
+    """Cut every cell meeting ``poly``'s box that is neither inside nor beyond a facet.
+
+    Such a cell is cut by every facet hyperplane (nothing else selected), after
+    which each of its pieces is on one side of every facet: inside, or beyond a
+    facet.  Afterwards every cell is inside ``poly``, beyond one of its facets, or
+    outside its bounding box — in all but the first case it does not meet the
+    interior of ``poly``.  Subdividing a cell keeps that (pieces of a cell inside,
+    or disjoint from, a convex set are too).
+    """
+    lo, hi = poly.bbox[:, 0] - tol, poly.bbox[:, 1] + tol
+    near = cells_near(mesh, lo, hi)
+    cells = mesh.points[mesh.simplices[near]]  # (m, n+1, n)
+    meets = ((cells.min(axis=1) <= hi) & (cells.max(axis=1) >= lo)).all(axis=1)
+    near, cells = near[meets], cells[meets]
+    dist = cells @ poly.A.T - poly.b  # (m, n+1, k)
+    inside = (dist.max(axis=1) <= tol).all(axis=1)
+    beyond = (dist.min(axis=1) >= -tol).any(axis=1)
+    unsettled = near[~inside & ~beyond]
+    if unsettled.size == 0:
+        return mesh
+    mark = np.zeros(mesh.n_cells, dtype=bool)
+    mark[unsettled] = True
+    mesh = replace(mesh, mark=mark)
+    for a, beta in zip(poly.A, poly.b, strict=True):
+        mesh = cut(mesh, a, float(beta), tol=tol, window=(lo, hi))
+        _check_count(mesh, max_cells, size, what)
+    return replace(mesh, mark=None)
+
+
 def _inside(points: np.ndarray, simplices: np.ndarray, region: Polytope, tol: float) -> np.ndarray:
     """Cells with every vertex on the inner side (within ``tol``) of every facet of ``region``."""
     lo, hi = region.bbox[:, 0] - tol, region.bbox[:, 1] + tol
@@ -388,19 +409,32 @@ def partition(
     """Conforming simplicial partition of ``workspace`` with exact region labels.
 
     The cells cover ``workspace`` (pass the ε-contracted workspace), have disjoint
-    interiors, form a conforming mesh, each fits in a grid cube of side
-    ``max_cell_size`` and lies inside or outside each region, so
-    ``labels[c] = {name : cell c ⊆ regions[name]}`` is exact.  Geometric decisions
-    use the tolerance ``workspace.tol`` (``1e-9`` times the workspace's scale):
-    "inside" means every vertex satisfies ``A x <= b + tol``.
+    interiors, form a conforming mesh (every interior facet of a cell is a whole
+    facet of one neighbour), each fits in an axis-aligned cube of side
+    ``max_cell_size``, and each lies inside or outside each region, so
+    ``labels[c] = {name : cell c ⊆ regions[name]}`` is exact.  Decisions use the
+    tolerance ``tol = workspace.tol`` (``1e-9`` times the workspace's scale): a
+    cell is inside a region when every vertex satisfies ``A x <= b + tol``, and
+    every other cell has its interior disjoint from the region (all its vertices
+    beyond one facet by ``-tol``, or its bounding box away from the region's).
 
-    Algorithm (:mod:`abstraction.cutting`): Kuhn triangulation of the grid over
-    the workspace's bounding box; cut by every facet hyperplane of the workspace;
-    drop the cells outside it; cut by every facet hyperplane of every region,
-    splitting only simplices near that facet (its bounding box).  A cell that meets
-    the interior of a region ``X`` without lying in ``X`` would cross some facet
-    hyperplane of ``X`` at a point of that facet, so it would have been split:
-    hence every cell is inside or outside each region.
+    Algorithm (:mod:`abstraction.cutting`, :mod:`abstraction.mesh`):
+
+    1. Kuhn triangulation of a grid over the workspace's bounding box with step
+       ``max_cell_size / (1 + 2·SNAP_FRACTION)``; grid points within
+       ``SNAP_FRACTION`` of a step of a vertex, (3-D) edge or facet of a polytope
+       are moved onto it first (fewer slivers; a cell stays within its cube
+       inflated by that much, hence the step).
+    2. Cut by each facet hyperplane of the workspace, then drop the cells outside.
+    3. For each region, cut by each facet hyperplane ``H`` the simplices whose
+       cross-section with ``H`` meets the facet (edge bisection keeps the mesh
+       conforming); then cut every cell that is still neither inside the region
+       nor beyond one of its facets by all its facets.  A cell meeting the
+       interior of a region without lying in it would cross a facet hyperplane at
+       a point of that facet's relative interior, so step 3 leaves none.
+
+    Slivers are possible where region facets nearly meet; a numerically flat cell
+    is reported as an error instead of being returned.
 
     Parameters
     ----------
@@ -425,36 +459,69 @@ def partition(
     >>> from abstraction.regions import box
     >>> part = partition(box([[0, 4], [0, 4]]), {"goal": box([[1, 2], [1, 3]])},
     ...                  max_cell_size=1.0)
-    >>> part.n_cells, round(float(part.volumes[part.cells_with("goal")].sum()), 12)
-    (32, 2.0)
+    >>> goal = part.cells_with("goal")
+    >>> round(float(part.volumes.sum()), 12), round(float(part.volumes[goal].sum()), 12)
+    (16.0, 2.0)
     """
     size = _check_inputs(workspace, regions, max_cell_size, max_cells)
     tol = workspace.tol
-    mesh = _grid_mesh(workspace, size, max_cells, tol)
-    for a, beta in zip(workspace.A, workspace.b, strict=True):
-        mesh = cut(mesh, a, float(beta), tol=tol)
-        if mesh.n_cells > max_cells:
-            raise _limit_error(mesh.n_cells, max_cells, size, "cutting the workspace gave")
+    # grid points move up to SNAP_FRACTION of a step; cut points are convex combinations
+    mesh = _grid_mesh(workspace, size / (1.0 + 2.0 * SNAP_FRACTION), max_cells, tol)
+    targets = polytope_faces(workspace)
+    for region in regions.values():
+        targets.extend(polytope_faces(region))
+    step = float(mesh.step.min())
+    fixed = boundary_points(mesh.simplices, len(mesh.points))
+    mesh = replace(mesh, points=snap_points(mesh.points, mesh.simplices, fixed, targets,
+                                            reach=SNAP_FRACTION * step))
+    for i in range(workspace.n_facets):
+        others = (np.delete(workspace.A, i, axis=0), np.delete(workspace.b, i))
+        mesh = cut(mesh, workspace.A[i], float(workspace.b[i]), tol=tol, beyond=others)
+        _check_count(mesh, max_cells, size, "the workspace")
+    mesh = _settle(mesh, workspace, tol, max_cells, size, "the workspace")
     mesh = keep_cells(mesh, _inside(mesh.points, mesh.simplices, workspace, tol))
     ws_lo, ws_hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
     for name, region in regions.items():
+        what = f"region {name!r}"
         for i in range(region.n_facets):
             facet = region.facet_vertices(i)
             window = (np.maximum(facet.min(axis=0), ws_lo), np.minimum(facet.max(axis=0), ws_hi))
             if (window[0] > window[1] + tol).any():
                 continue
-            mesh = cut(mesh, region.A[i], float(region.b[i]), tol=tol, window=window)
-            if mesh.n_cells > max_cells:
-                raise _limit_error(
-                    mesh.n_cells, max_cells, size, f"cutting by region {name!r} gave"
-                )
+            others = (np.delete(region.A, i, axis=0), np.delete(region.b, i))
+            mesh = cut(mesh, region.A[i], float(region.b[i]), tol=tol, window=window,
+                       beyond=others)
+            _check_count(mesh, max_cells, size, what)
+        mesh = _settle(mesh, region, tol, max_cells, size, what)
     mesh = compact(keep_cells(mesh, np.argsort(mesh.origin, kind="stable")))  # cube order
+    _check_shapes(mesh)
     names = tuple(regions)
-    bits = np.zeros(mesh.n_cells, dtype=np.int64)
+    member = np.zeros((mesh.n_cells, len(names)), dtype=bool)
     for k, region in enumerate(regions.values()):
-        bits |= _inside(mesh.points, mesh.simplices, region, tol).astype(np.int64) << k
-    distinct, which = np.unique(bits, return_inverse=True)
-    sets = [frozenset(nm for k, nm in enumerate(names) if (int(m) >> k) & 1) for m in distinct]
+        member[:, k] = _inside(mesh.points, mesh.simplices, region, tol)
+    distinct, which = np.unique(np.packbits(member, axis=1), axis=0, return_inverse=True)
+    sets = [frozenset(nm for nm, bit in zip(names, row, strict=True) if bit)
+            for row in np.unpackbits(distinct, axis=1, count=len(names)).astype(bool)]
     labels = tuple(sets[w] for w in which.ravel().tolist())
     return Partition(points=mesh.points, simplices=mesh.simplices, labels=labels,
                      region_names=names)
+
+
+def _check_shapes(mesh: Mesh) -> None:
+    """Raise a clear error instead of handing out a numerically flat cell."""
+    corners = mesh.points[mesh.simplices]
+    n = mesh.points.shape[1]
+    longest = np.zeros(mesh.n_cells)
+    for i in range(n + 1):
+        for j in range(i + 1, n + 1):
+            longest = np.maximum(longest, np.linalg.norm(corners[:, i] - corners[:, j], axis=1))
+    volume = np.abs(np.linalg.det(corners[:, 1:] - corners[:, :1]))
+    flat = np.flatnonzero(volume <= DEGENERACY_RATIO * longest**n)
+    if flat.size:
+        where = corners[flat[0]].mean(axis=0)
+        raise GeometryError(
+            f"partition: cutting by the region facets left a numerically flat cell near "
+            f"{np.round(where, 6).tolist()} (facets of the regions nearly meet there at a tiny "
+            "angle or distance); change max_cell_size slightly, merge nearly coincident "
+            "regions, or use fewer sides for balls and expansions"
+        )

@@ -266,7 +266,25 @@ def _expansion_directions(region: Polytope, sides: int) -> np.ndarray:
         extra.append(sums / np.linalg.norm(sums, axis=1, keepdims=True))
     if n == 3:
         extra.append(_sphere_directions(3, sides))
-    return np.vstack(extra) if extra else np.zeros((0, n))
+    if not extra:
+        return np.zeros((0, n))
+    return _spread_out(region.A, np.vstack(extra), min_angle=step / 4)
+
+
+def _spread_out(kept: np.ndarray, candidates: np.ndarray, *, min_angle: float) -> np.ndarray:
+    """The candidates (in order) at least ``min_angle`` from ``kept`` and from each other.
+
+    Close directions would give the expanded polytope tiny facets (and the
+    partition slivers) for no gain in tightness.
+    """
+    limit = math.cos(min_angle)
+    chosen: list[np.ndarray] = []
+    pool = kept
+    for d in candidates:
+        if (pool @ d).max() < limit:
+            chosen.append(d)
+            pool = np.vstack([pool, d])
+    return np.array(chosen).reshape(-1, kept.shape[1])
 
 
 def expand(region: Polytope | Ball, eps: float, *, sides: int = 16,
@@ -279,8 +297,10 @@ def expand(region: Polytope | Ball, eps: float, *, sides: int = 16,
     (``b + ε``), and, so corners are not inflated, directions along every ridge's
     arc of normals (between the two facet normals, at most ``2π/sides`` apart), in
     3-D also the normalized sum of the facet normals at each vertex and the
-    latitude/longitude net of :meth:`Ball.inscribed`.  In 2-D every vertex of the
-    result lies within ``ε / cos(π / sides)`` of ``X``.  For a ball of radius
+    latitude/longitude net of :meth:`Ball.inscribed`; an extra direction closer
+    than ``π/(2·sides)`` to an earlier one is skipped (it would only add a tiny
+    facet).  In 2-D every vertex of the result lies within ``ε / cos(π / sides)``
+    of ``X``.  For a ball of radius
     ``r``: the circumscribed polytope of the ball of radius ``r + ε``.
 
     Parameters
