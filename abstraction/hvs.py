@@ -57,11 +57,6 @@ class SimplexGeometry:
     heights: np.ndarray
 
     @property
-    def centroids(self) -> np.ndarray:
-        """Cell centroids (C, n)."""
-        return self.vertices.mean(axis=1)
-
-    @property
     def facet_centroids(self) -> np.ndarray:
         """``[c, j]``: centroid of facet ``j`` of cell ``c`` (C, n+1, n)."""
         total = self.vertices.sum(axis=1, keepdims=True)
@@ -397,6 +392,8 @@ def lp_vertex_inputs(
             method=lp_method,
         )
         u[idx] = np.where(second.feasible[:, None], second.z[:, :m], u_first[idx])
+        if second.method != first.method:
+            return VertexInputs(inputs=u, feasible=ok, method=f"{first.method}/{second.method}")
     return VertexInputs(inputs=u, feasible=ok, method=first.method)
 
 

@@ -85,6 +85,7 @@ from abstraction.dynamics import Affine, Unicycle
 from abstraction.exceptions import DimensionError, DynamicsError, LawError
 from abstraction.fts import FTS
 from abstraction.hvs import (
+    SimplexGeometry,
     VertexConditions,
     closed_form_vertex_inputs,
     input_set,
@@ -155,7 +156,7 @@ class _Checked:
 
 
 def _interpolate_and_check(
-    geometry: Any,
+    geometry: SimplexGeometry,
     dyn: Affine,
     cells: np.ndarray,
     facets: np.ndarray,
@@ -321,12 +322,25 @@ def fts_from_certificates(partition: Any, certified: CertifiedTransitions) -> FT
     )
 
 
-def build_fts(partition: Any, dyn: Any, **options: Any) -> FTS:
+def build_fts(
+    partition: Any,
+    dyn: Any,
+    *,
+    margin: float = 1e-3,
+    input_reserve: float = 0.1,
+    slack_fraction: float = 0.5,
+    max_gain: float = 1.0,
+    self_loops: bool = True,
+    closed_form: bool = True,
+    lp_method: str = "auto",
+    polygon_sides: int = 16,
+) -> FTS:
     """The FTS of ``partition`` under ``dyn``, every transition certified by its law.
 
-    Keyword options are those of :func:`certify_transitions` (``margin``,
-    ``input_reserve``, ``slack_fraction``, ``max_gain``, ``self_loops``,
-    ``closed_form``, ``lp_method``, ``polygon_sides``).
+    The options are those of :func:`certify_transitions`; the FTS holds the
+    partition's labels and centres, the transitions, their laws
+    (:class:`~abstraction.laws.AffineLaw`, or
+    :class:`~abstraction.laws.UnicycleLaw` for a unicycle) and time bounds.
 
     Examples
     --------
@@ -342,4 +356,16 @@ def build_fts(partition: Any, dyn: Any, **options: Any) -> FTS:
     >>> law([0.2, 0.2]).round(3).tolist()   # constant velocity toward the shared facet
     [0.9, 0.9]
     """
-    return fts_from_certificates(partition, certify_transitions(partition, dyn, **options))
+    certified = certify_transitions(
+        partition,
+        dyn,
+        margin=margin,
+        input_reserve=input_reserve,
+        slack_fraction=slack_fraction,
+        max_gain=max_gain,
+        self_loops=self_loops,
+        closed_form=closed_form,
+        lp_method=lp_method,
+        polygon_sides=polygon_sides,
+    )
+    return fts_from_certificates(partition, certified)
