@@ -114,7 +114,8 @@ class CertifiedTransitions:
     ``sources``, ``targets``, ``facets`` (``-1`` for self-loops); the affine laws
     ``K`` (E, m, n), ``k`` (E, m) on the cells; ``time_bounds`` (``inf`` for
     self-loops); the measured ``conditions``; ``method``: ``"closed-form"``,
-    ``"enumeration"``, ``"highs"``, or ``"closed-form+enumeration"`` when
+    ``"enumeration"``, ``"highs"`` (``"enumeration/highs"`` when the two LP
+    passes used different methods), or ``"closed-form+enumeration"`` when
     some thin cells needed the LP path; ``lookahead``: set for a unicycle (the
     laws are for its look-ahead point and get wrapped), else ``None``.
     """
