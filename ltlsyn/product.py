@@ -1,0 +1,520 @@
+"""The product of a finite transition system and a Büchi automaton, as arrays.
+
+The paper (Section "Propositional Temporal Logic", after Proposition "robust")
+reduces Problem "P:1" to a search in the product of the FTS of the dynamics with
+the Büchi automaton of φ^ε.  Here a product state is a pair ``(cell, q)`` and
+
+* there is a product edge ``(c, q) → (c', q')`` for every FTS transition
+  ``c → c'`` and every automaton edge ``q → q'`` whose guard holds on the label
+  of ``c'`` — the label of the cell being ENTERED;
+* the initial product states are ``(c0, q')`` for the automaton's initial edges
+  ``q0 → q'`` whose guard holds on the label of ``c0``, the cell containing x0.
+
+So a run ``(c0, q'0) (c1, q'1) …`` of the product reads the word
+``label(c0) label(c1) …``: every letter is the label of a cell the trajectory is
+in, the first one included.  A cell whose label the automaton's first step
+rejects leaves the product without initial states.
+
+Everything is stored as flat integer arrays (CSR over product states): no Python
+object per state.  Guards are evaluated once per distinct cell label
+(:meth:`ltlsyn.automaton.BuchiAutomaton.edge_mask` caches them), and the edges of
+all cells that share a label are generated together by vectorized gathers.
+:func:`build_product` builds the whole product, or only its part reachable from
+the initial states, breadth first and on the fly, optionally stopping as soon as
+the explored part holds an accepting lasso.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from abstraction.fts import FTS
+from ltlsyn.automaton import BuchiAutomaton
+from ltlsyn.exceptions import ProductError
+
+__all__ = ["Product", "build_product"]
+
+
+def _readonly(values: Any) -> np.ndarray:
+    arr = np.ascontiguousarray(values, dtype=np.int64).reshape(-1)
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Product:
+    """The product ``fts ⊗ aut`` (or its part reachable from the initial states).
+
+    Product states are numbered ``0 … n_states-1``; state ``s`` is the pair
+    ``(cells[s], aut_states[s])``.  Edges are in CSR order: the edges leaving
+    ``s`` are ``indptr[s] … indptr[s+1]-1``; edge ``k`` goes to ``targets[k]``,
+    follows FTS transition ``transitions[k]`` (so ``fts.laws[transitions[k]]`` is
+    its law) and automaton edge ``aut_edges[k]``, whose guard holds on the label
+    of the target cell ``cells[targets[k]]``.
+
+    Parameters
+    ----------
+    fts, aut : FTS, BuchiAutomaton
+        The factors.
+    cell0 : int
+        The initial cell (the one containing x0).
+    cells, aut_states : array_like of int
+        The two components of each product state.
+    indptr, targets, transitions, aut_edges : array_like of int
+        The edges, in CSR order by source state.
+    initial : array_like of int
+        The initial product states ``(cell0, q')``.
+    initial_aut_edges : array_like of int
+        For each initial state, the automaton edge ``q0 → q'`` read on ``label(cell0)``.
+    complete : bool
+        False when :func:`build_product` stopped early on finding a lasso: some
+        states then have no edges yet (they were discovered, not expanded).
+    parallel_edges : bool
+        Whether two edges may join the same pair of states (the FTS has parallel
+        transitions).
+
+    Examples
+    --------
+    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+    >>> fts = FTS.from_edges([set(), {"a"}], [(0, 1), (1, 1)])
+    >>> see_a = Guard(cubes=(Cube(pos=frozenset({"a"})),))
+    >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
+    ...     sources=[0], targets=[0], guards=(see_a,))
+    >>> build_product(fts, aut, 1).n_states, build_product(fts, aut, 0).n_states
+    (1, 0)
+    """
+
+    fts: FTS
+    aut: BuchiAutomaton
+    cell0: int
+    cells: np.ndarray
+    aut_states: np.ndarray
+    indptr: np.ndarray
+    targets: np.ndarray
+    transitions: np.ndarray
+    aut_edges: np.ndarray
+    initial: np.ndarray
+    initial_aut_edges: np.ndarray
+    complete: bool = True
+    parallel_edges: bool = False
+    _index: np.ndarray = field(init=False, repr=False)
+    _cache: dict[str, Any] = field(init=False, repr=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "cells", "aut_states", "indptr", "targets", "transitions", "aut_edges",
+            "initial", "initial_aut_edges",
+        ):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        n, m = self.cells.size, self.targets.size
+        problems = []
+        if self.aut_states.size != n or self.indptr.size != n + 1:
+            problems.append("cells, aut_states and indptr (n_states + 1) must match")
+        elif self.indptr[0] != 0 or self.indptr[-1] != m or np.any(np.diff(self.indptr) < 0):
+            problems.append("indptr must rise from 0 to the number of edges")
+        if self.transitions.size != m or self.aut_edges.size != m:
+            problems.append("targets, transitions and aut_edges must have one entry per edge")
+        if self.initial.size != self.initial_aut_edges.size:
+            problems.append("give one initial automaton edge per initial state")
+        for name, arr, bound in (
+            ("cells", self.cells, self.fts.n_cells),
+            ("aut_states", self.aut_states, self.aut.n_states),
+            ("targets", self.targets, n),
+            ("transitions", self.transitions, self.fts.n_transitions),
+            ("aut_edges", self.aut_edges, self.aut.n_edges),
+            ("initial", self.initial, n),
+            ("initial_aut_edges", self.initial_aut_edges, self.aut.n_edges),
+        ):
+            if arr.size and (arr.min() < 0 or arr.max() >= bound):
+                problems.append(f"{name} must lie in 0..{bound - 1}")
+        if not 0 <= int(self.cell0) < self.fts.n_cells:
+            problems.append(f"cell0 must lie in 0..{self.fts.n_cells - 1}")
+        if problems:
+            raise ProductError("Product: " + "; ".join(problems) + " (use build_product)")
+        object.__setattr__(self, "cell0", int(self.cell0))
+        index = np.full(self.fts.n_cells * self.aut.n_states, -1, dtype=np.int64)
+        index[self.cells * self.aut.n_states + self.aut_states] = np.arange(n)
+        index.flags.writeable = False
+        object.__setattr__(self, "_index", index)
+
+    @property
+    def n_states(self) -> int:
+        """Number of product states."""
+        return int(self.cells.size)
+
+    @property
+    def n_edges(self) -> int:
+        """Number of product edges."""
+        return int(self.targets.size)
+
+    @property
+    def sources(self) -> np.ndarray:
+        """Source state of each edge (the CSR rows, expanded)."""
+        hit = self._cache.get("sources")
+        if hit is None:
+            hit = np.repeat(np.arange(self.n_states), np.diff(self.indptr))
+            hit.flags.writeable = False
+            self._cache["sources"] = hit
+        return hit
+
+    @property
+    def accepting(self) -> np.ndarray:
+        """Boolean mask over states: the automaton component is accepting."""
+        return self.aut.accepting_mask[self.aut_states]
+
+    def state(self, cell: int, aut_state: int) -> int:
+        """Index of the product state ``(cell, aut_state)``, or -1 if it is not in the product.
+
+        Examples
+        --------
+        >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+        >>> aut = BuchiAutomaton(atoms=(), n_states=1, initial=0, accepting=frozenset({0}),
+        ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(),)),))
+        >>> prod = build_product(FTS.from_edges([set(), set()], [(0, 0)]), aut, 0)
+        >>> prod.state(0, 0), prod.state(1, 0)
+        (0, -1)
+        """
+        if not (0 <= cell < self.fts.n_cells and 0 <= aut_state < self.aut.n_states):
+            return -1
+        return int(self._index[cell * self.aut.n_states + aut_state])
+
+    def out_edges(self, state: int) -> range:
+        """Indices of the edges leaving ``state``."""
+        return range(int(self.indptr[state]), int(self.indptr[state + 1]))
+
+    def graph(self, weights: np.ndarray | None = None) -> sp.csr_matrix:
+        """The product as a SciPy sparse matrix for :mod:`scipy.sparse.csgraph`.
+
+        Without ``weights`` every edge has weight 1 and parallel edges are merged
+        (SciPy's strongly connected components need that); with ``weights`` (one
+        per edge) parallel edges stay, which shortest-path routines treat as a
+        choice of the cheapest.  Explicit zero weights are edges.
+        """
+        n = self.n_states
+        if weights is None:
+            hit = self._cache.get("graph")
+            if hit is None:
+                hit = sp.csr_matrix(
+                    (np.ones(self.n_edges), self.targets, self.indptr), shape=(n, n)
+                )
+                if self.parallel_edges:
+                    hit.sum_duplicates()
+                    hit.data[:] = 1.0
+                self._cache["graph"] = hit
+            return hit
+        return sp.csr_matrix((weights, self.targets, self.indptr), shape=(n, n))
+
+    def scc_labels(self) -> np.ndarray:
+        """Strongly connected component of each state (SciPy's iterative algorithm)."""
+        hit = self._cache.get("scc")
+        if hit is None:
+            hit = _scc_labels(self.graph())
+            hit.flags.writeable = False
+            self._cache["scc"] = hit
+        return hit
+
+    def on_cycle(self) -> np.ndarray:
+        """Boolean mask over states: the state lies on a cycle of the product.
+
+        A state is on a cycle when its strongly connected component has two or
+        more states, or it has a self-loop.
+        """
+        hit = self._cache.get("on_cycle")
+        if hit is None:
+            hit = _on_cycle(self.scc_labels(), self.sources, self.targets)
+            hit.flags.writeable = False
+            self._cache["on_cycle"] = hit
+        return hit
+
+
+def _scc_labels(graph: sp.csr_matrix) -> np.ndarray:
+    if graph.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64)
+    return connected_components(graph, directed=True, connection="strong")[1].astype(np.int64)
+
+
+def _on_cycle(labels: np.ndarray, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """States in a non-trivial SCC (size ≥ 2, or a self-loop)."""
+    mask = np.bincount(labels, minlength=1)[labels] > 1
+    mask[sources[sources == targets]] = True
+    return mask
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenate ``range(starts[i], starts[i] + counts[i])``; also return each entry's ``i``."""
+    owner = np.repeat(np.arange(counts.size), counts)
+    ends = np.cumsum(counts)
+    offsets = np.arange(owner.size) - np.repeat(ends - counts, counts)
+    return owner, np.repeat(starts, counts) + offsets
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Steps:
+    """Automaton moves per (cell-label group, state): entries of key ``g * n_q + q``.
+
+    Each entry is a distinct pair ``q → next_state`` with the first automaton
+    edge (``edge``) realizing it on the labels of group ``g``.
+    """
+
+    group_of_cell: np.ndarray
+    indptr: np.ndarray
+    next_state: np.ndarray
+    edge: np.ndarray
+    n_q: int
+
+    def moves(self, cells: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Moves of automaton ``states`` reading the labels of ``cells``: (owner, next, edge)."""
+        key = self.group_of_cell[cells] * self.n_q + states
+        start = self.indptr[key]
+        owner, pos = _ranges(start, self.indptr[key + 1] - start)
+        return owner, self.next_state[pos], self.edge[pos]
+
+
+def _steps(fts: FTS, aut: BuchiAutomaton) -> _Steps:
+    """Evaluate the guards once per distinct cell label (restricted to the automaton's atoms)."""
+    atoms = frozenset(aut.atoms)
+    raw = {lab: i for i, lab in enumerate(dict.fromkeys(fts.labels))}
+    raw_of_cell = np.fromiter(map(raw.__getitem__, fts.labels), dtype=np.int64, count=fts.n_cells)
+    groups: dict[frozenset[str], int] = {}
+    group_of_raw = np.array(
+        [groups.setdefault(lab & atoms, len(groups)) for lab in raw], dtype=np.int64
+    )
+    q_count = aut.n_states
+    keys, nexts, edges = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    for label, g in groups.items():
+        enabled = np.flatnonzero(aut.edge_mask(label))
+        pairs, first = np.unique(
+            aut.sources[enabled] * q_count + aut.targets[enabled], return_index=True
+        )
+        keys.append(g * q_count + pairs // q_count)
+        nexts.append(pairs % q_count)
+        edges.append(enabled[first])
+    indptr = np.zeros(len(groups) * q_count + 1, dtype=np.int64)
+    np.cumsum(np.bincount(np.concatenate(keys), minlength=indptr.size - 1), out=indptr[1:])
+    return _Steps(
+        group_of_cell=group_of_raw[raw_of_cell] if fts.n_cells else np.zeros(0, np.int64),
+        indptr=indptr,
+        next_state=np.concatenate(nexts),
+        edge=np.concatenate(edges),
+        n_q=q_count,
+    )
+
+
+def _has_parallel_transitions(fts: FTS) -> bool:
+    n = fts.n_cells
+    indptr, order = fts.csr
+    graph = sp.csr_matrix((np.ones(order.size), fts.targets[order], indptr), shape=(n, n))
+    graph.sum_duplicates()
+    return bool(graph.nnz < order.size)
+
+
+def _dense(fts: FTS, steps: _Steps, q0: int, cell0: int) -> dict[str, Any]:
+    """Every state ``(c, q)``, numbered ``c * n_q + q``; edges generated in CSR order."""
+    q_count, n = steps.n_q, fts.n_cells
+    f_indptr, f_order = fts.csr
+    deg = np.diff(f_indptr)
+    cell_of_pos = np.repeat(np.arange(n), deg)
+    pos = np.arange(f_order.size)
+    # (transition position p, automaton state q) pairs, ordered by source state c*n_q+q
+    slot = (f_indptr[cell_of_pos] * q_count + pos - f_indptr[cell_of_pos])[:, None] + (
+        np.arange(q_count)[None, :] * deg[cell_of_pos][:, None]
+    )
+    pair_pos = np.empty(slot.size, dtype=np.int64)
+    pair_q = np.empty(slot.size, dtype=np.int64)
+    pair_pos[slot.ravel()] = np.repeat(pos, q_count)
+    pair_q[slot.ravel()] = np.tile(np.arange(q_count), pos.size)
+    trans = f_order[pair_pos]
+    owner, nxt, edge = steps.moves(fts.targets[trans], pair_q)
+    sources = cell_of_pos[pair_pos[owner]] * q_count + pair_q[owner]
+    indptr = np.zeros(n * q_count + 1, dtype=np.int64)
+    np.cumsum(np.bincount(sources, minlength=n * q_count), out=indptr[1:])
+    _, init_next, init_edge = steps.moves(np.array([cell0]), np.array([q0]))
+    return {
+        "cells": np.repeat(np.arange(n), q_count),
+        "aut_states": np.tile(np.arange(q_count), n),
+        "indptr": indptr,
+        "targets": fts.targets[trans[owner]] * q_count + nxt,
+        "transitions": trans[owner],
+        "aut_edges": edge,
+        "initial": cell0 * q_count + init_next,
+        "initial_aut_edges": init_edge,
+        "complete": True,
+    }
+
+
+def _explore(
+    fts: FTS, aut: BuchiAutomaton, steps: _Steps, cell0: int, *, stop_at_lasso: bool,
+    parallel: bool,
+) -> dict[str, Any]:
+    """Breadth-first, level by level, from the initial states; vectorized per level.
+
+    States are numbered in discovery order, so the edges of each level come out
+    in CSR order.  With ``stop_at_lasso`` the explored part is checked for an
+    accepting state on a cycle whenever its edge count has doubled since the
+    last check (total work stays linear in the explored part).
+    """
+    q_count = steps.n_q
+    f_indptr, f_order = fts.csr
+    accepting = aut.accepting_mask
+    _, init_next, init_edge = steps.moves(np.array([cell0]), np.array([aut.initial]))
+    index = np.full(fts.n_cells * q_count, -1, dtype=np.int64)
+    frontier = cell0 * q_count + init_next
+    index[frontier] = np.arange(frontier.size)
+    found = [frontier]
+    n_found = frontier.size
+    counts: list[np.ndarray] = []
+    targets: list[np.ndarray] = []
+    transitions: list[np.ndarray] = []
+    aut_edges: list[np.ndarray] = []
+    n_edges, checked_at, complete = 0, 0, True
+    seen_accepting = bool(accepting[init_next].any())
+    while frontier.size:
+        cells = frontier // q_count
+        start = f_indptr[cells]
+        owner, tpos = _ranges(start, f_indptr[cells + 1] - start)
+        trans = f_order[tpos]
+        dest_cells = fts.targets[trans]
+        owner2, nxt, edge = steps.moves(dest_cells, frontier[owner] % q_count)
+        dense = dest_cells[owner2] * q_count + nxt
+        ids = index[dense]
+        fresh = np.unique(dense[ids < 0])
+        index[fresh] = np.arange(n_found, n_found + fresh.size)
+        n_found += fresh.size
+        counts.append(np.bincount(owner[owner2], minlength=frontier.size))
+        targets.append(index[dense])
+        transitions.append(trans[owner2])
+        aut_edges.append(edge)
+        found.append(fresh)
+        frontier = fresh
+        n_edges += dense.size
+        seen_accepting = seen_accepting or bool(accepting[fresh % q_count].any())
+        if stop_at_lasso and seen_accepting and frontier.size and n_edges >= 2 * checked_at:
+            checked_at = n_edges
+            if _explored_has_lasso(counts, targets, found, n_found, accepting, q_count, parallel):
+                complete = False
+                break
+    if not complete:
+        counts.append(np.zeros(frontier.size, dtype=np.int64))
+    dense_ids = np.concatenate(found)
+    indptr = np.zeros(n_found + 1, dtype=np.int64)
+    np.cumsum(np.concatenate(counts) if counts else np.zeros(0, np.int64), out=indptr[1:])
+    return {
+        "cells": dense_ids // q_count,
+        "aut_states": dense_ids % q_count,
+        "indptr": indptr,
+        "targets": np.concatenate(targets) if targets else np.zeros(0, np.int64),
+        "transitions": np.concatenate(transitions) if transitions else np.zeros(0, np.int64),
+        "aut_edges": np.concatenate(aut_edges) if aut_edges else np.zeros(0, np.int64),
+        "initial": np.arange(init_next.size),
+        "initial_aut_edges": init_edge,
+        "complete": complete,
+    }
+
+
+def _explored_has_lasso(
+    counts: list[np.ndarray], targets: list[np.ndarray], found: list[np.ndarray], n_found: int,
+    accepting: np.ndarray, q_count: int, parallel: bool,
+) -> bool:
+    """Whether the explored part (unexpanded states have no edges) has an accepting cycle."""
+    degree = np.zeros(n_found, dtype=np.int64)
+    expanded = np.concatenate(counts)
+    degree[: expanded.size] = expanded
+    indptr = np.zeros(n_found + 1, dtype=np.int64)
+    np.cumsum(degree, out=indptr[1:])
+    succ = np.concatenate(targets)
+    graph = sp.csr_matrix((np.ones(succ.size), succ, indptr), shape=(n_found, n_found))
+    if parallel:
+        graph.sum_duplicates()
+    sources = np.repeat(np.arange(n_found), degree)
+    states = np.concatenate(found) % q_count
+    return bool((_on_cycle(_scc_labels(graph), sources, succ) & accepting[states]).any())
+
+
+def build_product(
+    fts: FTS,
+    aut: BuchiAutomaton,
+    cell0: int,
+    *,
+    reachable_only: bool = True,
+    stop_at_lasso: bool = False,
+) -> Product:
+    """Build the product of an FTS and a Büchi automaton from the initial cell ``cell0``.
+
+    Edge ``(c, q) → (c', q')``: an FTS transition ``c → c'`` and an automaton
+    edge ``q → q'`` whose guard holds on the label of the TARGET cell ``c'``.
+    Initial states ``(cell0, q')``: the automaton's initial edges ``q0 → q'``
+    read on the label of ``cell0``.  Atoms of the cell labels that the automaton
+    does not know are ignored; automaton atoms absent from a label are false.
+
+    Parameters
+    ----------
+    fts : FTS
+        The finite transition system (its labels hold the robust atom names).
+    aut : BuchiAutomaton
+        The automaton of φ^ε.
+    cell0 : int
+        The cell containing the initial state x0.
+    reachable_only : bool
+        Build only the states reachable from the initial states, breadth first
+        and on the fly (default).  With False, every pair ``(c, q)`` is a state,
+        numbered ``c * aut.n_states + q``.
+    stop_at_lasso : bool
+        Stop exploring once the explored part holds an accepting state on a
+        cycle (needs ``reachable_only``).  The result then has
+        ``complete = False``: enough for a fast lasso, not for an optimal one.
+
+    Returns
+    -------
+    Product
+
+    Raises
+    ------
+    ProductError
+        Wrong argument types, ``cell0`` not a cell, or ``stop_at_lasso``
+        without ``reachable_only``.
+
+    Examples
+    --------
+    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+    >>> fts = FTS.from_edges([set(), {"a"}, set()], [(0, 1), (1, 2), (2, 0)])
+    >>> see_a = Guard(cubes=(Cube(pos=frozenset({"a"})),))
+    >>> other = Guard(cubes=(Cube(neg=frozenset({"a"})),))
+    >>> aut = BuchiAutomaton(atoms=("a",), n_states=2, initial=0, accepting=frozenset({1}),
+    ...     sources=[0, 0, 1, 1], targets=[0, 1, 0, 1], guards=(other, see_a, other, see_a))
+    >>> prod = build_product(fts, aut, 0)
+    >>> [(int(c), int(q)) for c, q in zip(prod.cells, prod.aut_states)]
+    [(0, 0), (1, 1), (2, 0)]
+    >>> prod.n_edges, prod.accepting.tolist()
+    (3, [False, True, False])
+    """
+    if not isinstance(fts, FTS) or not isinstance(aut, BuchiAutomaton):
+        raise ProductError(
+            f"build_product(fts, aut, cell0): expected an FTS and a BuchiAutomaton, got "
+            f"{type(fts).__name__} and {type(aut).__name__}"
+        )
+    if isinstance(cell0, bool) or not isinstance(cell0, int | np.integer):
+        raise ProductError(f"build_product: cell0 must be a cell index (int), not {cell0!r}")
+    if not 0 <= int(cell0) < fts.n_cells:
+        raise ProductError(
+            f"build_product: cell0 = {cell0} is not a cell of the FTS (0..{fts.n_cells - 1}); "
+            "give the index of the cell containing x0 (fts.cell_of(x0))"
+        )
+    if stop_at_lasso and not reachable_only:
+        raise ProductError(
+            "build_product: stop_at_lasso needs reachable_only=True (the full product is "
+            "built in one piece)"
+        )
+    steps = _steps(fts, aut)
+    parallel = _has_parallel_transitions(fts)
+    if reachable_only:
+        parts = _explore(
+            fts, aut, steps, int(cell0), stop_at_lasso=stop_at_lasso, parallel=parallel
+        )
+    else:
+        parts = _dense(fts, steps, aut.initial, int(cell0))
+    return Product(fts=fts, aut=aut, cell0=int(cell0), parallel_edges=parallel, **parts)
