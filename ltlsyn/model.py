@@ -43,7 +43,7 @@ __all__ = [
 
 DYNAMICS_KINDS = ("single_integrator", "affine", "unicycle", "input_affine")
 TRIGGER_KINDS = ("delta", "state_difference", "kappa", "periodic")
-CONSTANT_KINDS = ("lyapunov", "unit", "estimated")
+CONSTANT_KINDS = ("auto", "lyapunov", "horizon", "unit", "estimated")
 _REGION_NAME = re.compile(r"[a-z][a-z0-9_]*")
 _RESERVED = {"true", "false"}
 
@@ -92,7 +92,7 @@ class TriggerSpec:
     """Which event trigger, and where its constants c1…c4 come from."""
 
     kind: str = "delta"
-    constants: str | tuple[float, float, float, float] = "lyapunov"
+    constants: str | tuple[float, float, float, float] = "auto"
     period: float | None = None
 
 
@@ -326,7 +326,7 @@ def _trigger(value: Any, where: S.Where) -> TriggerSpec:
     data = S.table(value, where)
     S.check_keys(data, where, optional=["kind", "constants", "period"])
     kind = S.choice(data.get("kind", "delta"), where / "kind", TRIGGER_KINDS)
-    constants: str | tuple[float, float, float, float] = "lyapunov"
+    constants: str | tuple[float, float, float, float] = "auto"
     if "constants" in data:
         raw = data["constants"]
         if isinstance(raw, str):
