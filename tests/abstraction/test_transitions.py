@@ -264,7 +264,9 @@ def test_single_integrator_certifies_every_facet_and_self_loop_by_both_paths():
         dyn = single_integrator(n, 1.0)
         closed = certify_transitions(part, dyn)
         lp = certify_transitions(part, dyn, closed_form=False)
-        assert closed.method == "closed-form" and lp.method == "enumeration"
+        # the LP path enumerates in 2-D (d = 3) and uses one HiGHS block LP in 3-D (d = 4)
+        assert closed.method == "closed-form"
+        assert lp.method == ("enumeration" if n == 2 else "highs")
         interior = int((part.neighbours >= 0).sum())
         for cert in (closed, lp):
             assert cert.sources.size == interior + part.n_cells
