@@ -385,9 +385,10 @@ def _inside(points: np.ndarray, simplices: np.ndarray, region: Polytope, tol: fl
     return cell_in
 
 
-def _grid_mesh(workspace: Polytope, size: float, max_cells: int, tol: float) -> Mesh:
+def _grid_mesh(workspace: Polytope, step: float, size: float, max_cells: int,
+               tol: float) -> Mesh:
     lo, hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
-    counts = np.maximum(1, np.ceil((hi - lo) / size - 1e-9)).astype(np.int64)
+    counts = np.maximum(1, np.ceil((hi - lo) / step - 1e-9)).astype(np.int64)
     per_cube = math.factorial(workspace.n)
     estimate = int(workspace.volume / float(np.prod((hi - lo) / counts)) * per_cube)
     total = int(np.prod(counts.astype(object)))
@@ -466,7 +467,7 @@ def partition(
     size = _check_inputs(workspace, regions, max_cell_size, max_cells)
     tol = workspace.tol
     # grid points move up to SNAP_FRACTION of a step; cut points are convex combinations
-    mesh = _grid_mesh(workspace, size / (1.0 + 2.0 * SNAP_FRACTION), max_cells, tol)
+    mesh = _grid_mesh(workspace, size / (1.0 + 2.0 * SNAP_FRACTION), size, max_cells, tol)
     targets = polytope_faces(workspace)
     for region in regions.values():
         targets.extend(polytope_faces(region))
