@@ -266,13 +266,17 @@ def periodic_baseline(
     """The largest sampling period with the same tube error as ``run``, by bisection.
 
     ``rerun(trigger)`` must simulate the same problem with the given trigger (a
-    :class:`~ltlsyn.triggers.PeriodicTrigger` is passed).  The bracket starts at
-    ``[p_lo, p_hi]`` with ``p_hi`` the run's duration and ``p_lo`` its smallest
-    inter-event time, halved until its periodic run keeps the tube; the bisection is
-    geometric and stops when ``p_hi/p_lo − 1 < rel_tol``.  The tube error of periodic
-    sampling need not be monotone in the period, so the result is the boundary
-    between a passing and a failing period found by bisection — the largest passing
-    period on that path, not necessarily the global one.
+    :class:`~ltlsyn.triggers.PeriodicTrigger` with ``eps = run.eps`` is passed); a
+    rerun that stops with a :class:`~ltlsyn.exceptions.SimulationError` (a plan step
+    that never reaches its exit facet under too slow sampling) counts as failing.
+    The bracket starts at ``[p_lo, p_hi]`` with ``p_hi`` the run's duration and
+    ``p_lo`` its :attr:`Run.min_interval` (the smallest triggered inter-event time; a
+    switch may follow a sample arbitrarily soon), halved until its periodic run keeps the
+    tube; the bisection is geometric and stops when ``p_hi/p_lo − 1 < rel_tol``.
+    The tube error of periodic sampling need not be monotone in the period, so the
+    result is the boundary between a passing and a failing period found by
+    bisection — the largest passing period on that path, not necessarily the
+    global one.
 
     Raises
     ------
@@ -290,18 +294,23 @@ def periodic_baseline(
     target = run.tube_error
     evaluations = 0
 
-    def attempt(period: float) -> Run:
+    def attempt(period: float) -> Run | None:
         nonlocal evaluations
         evaluations += 1
-        return rerun(PeriodicTrigger(period=period))
+        try:
+            return rerun(PeriodicTrigger(period=period, eps=run.eps))
+        except SimulationError:
+            return None
 
-    gaps = run.inter_event_times
+    def keeps(trial: Run | None) -> bool:
+        return trial is not None and trial.tube_error <= target
+
     hi = max(run.duration, 1e-12)
-    lo = float(gaps[gaps > 0].min()) if np.any(gaps > 0) else hi / 2.0
+    lo = run.min_interval if 0.0 < run.min_interval < math.inf else hi / (run.n_events + 1)
     lo = min(lo, hi)
     good = attempt(lo)
     halvings = 0
-    while good.tube_error > target:
+    while not keeps(good):
         lo *= 0.5
         halvings += 1
         if halvings > 20:
@@ -310,16 +319,17 @@ def periodic_baseline(
             )
         good = attempt(lo)
     top = attempt(hi)
-    if top.tube_error <= target:
+    if keeps(top):
         lo, good = hi, top
     else:
         while hi / lo - 1.0 > rel_tol and evaluations < max_evaluations:
             mid = math.sqrt(lo * hi)
             trial = attempt(mid)
-            if trial.tube_error <= target:
+            if keeps(trial):
                 lo, good = mid, trial
             else:
                 hi = mid
+    assert good is not None  # keeps(good) holds here
     ratio = run.n_events / good.n_events if good.n_events else math.inf
     return PeriodicBaseline(
         period=lo,

@@ -369,6 +369,9 @@ class KappaTrigger:
 class PeriodicTrigger:
     """Periodic sampling with a fixed period: ``g(s) = t_k + period − s``.
 
+    ``eps``, when given, is the tube radius it is compared at (reports, and a plan
+    step's time limit, see :class:`~ltlsyn.simulate.SimulationOptions`).
+
     Examples
     --------
     >>> g = PeriodicTrigger(period=0.5).event_function(None, None, 1.0, None)
@@ -377,10 +380,13 @@ class PeriodicTrigger:
     """
 
     period: float
+    eps: float | None = None
     name: str = "periodic"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "period", _positive(self.period, "period", "PeriodicTrigger"))
+        if self.eps is not None:
+            object.__setattr__(self, "eps", _positive(self.eps, "eps", "PeriodicTrigger"))
 
     def event_function(
         self, dyn: Any, law: Any, t: float, x: Any, *, coordinates: Any = _STATE
@@ -710,7 +716,7 @@ class TriggerDesign:
     ) -> DeltaTrigger | StateDifferenceTrigger | KappaTrigger | PeriodicTrigger:
         """The trigger for ``law``, designed at the step's start ``(t, x)``."""
         if self.kind == "periodic":
-            return PeriodicTrigger(period=float(self.period))
+            return PeriodicTrigger(period=float(self.period), eps=self.eps)
         coords = coordinates if coordinates is not None else coordinates_for(dyn)
         c = self.constants_for(dyn, law, t, x, coordinates=coords, horizon=horizon)
         if self.kind == "delta":

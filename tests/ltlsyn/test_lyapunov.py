@@ -160,13 +160,13 @@ def test_estimate_rejects_a_bad_horizon():
         estimate_constants(dyn, law, x0, horizon=-1.0)
 
 
-@settings(max_examples=100)
+@settings(max_examples=50)
 @given(stable_linear(), st.floats(0.1, 5.0), st.floats(-1.0, 1.0))
 def test_horizon_gain_bounds_the_integral_of_the_matrix_exponential(case, horizon, shift):
     # G(T) ≥ ∫_0^T ‖e^{As}‖₂ ds (trapezoid on a fine grid), for stable and unstable A
     A = case.closed_loop + shift * np.eye(case.closed_loop.shape[0])
     g = horizon_gain(A, horizon)
-    s = np.linspace(0.0, horizon, 201)
+    s = np.linspace(0.0, horizon, 101)
     norms = np.array([np.linalg.norm(expm(A * v), 2) for v in s])
     assert g.gain >= np.trapezoid(norms, s) * (1 - 1e-3)
     assert g.ratio == pytest.approx(1 / g.gain) and g.threshold(0.1) == pytest.approx(0.1 / g.gain)

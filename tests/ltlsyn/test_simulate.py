@@ -454,3 +454,23 @@ def test_unicycle_plan_on_a_certified_fts_keeps_the_lookahead_tube(kind):
     assert run.sample_kinds.count("trigger") > 0  # the heading turns, so δ_p ≠ 0
     p_end = uni.lookahead_point(run.final_state)
     assert fts.partition.locate(p_end) == plan.cycle[0].cell
+
+
+def test_periodic_baseline_on_a_plan_treats_stalled_runs_as_failing():
+    # with a period as long as the run, the state-difference of a unicycle step is never
+    # corrected and the step stalls (SimulationError): that period must count as failing
+    uni = strip_unicycle(0.2)
+    fts, plan = strip_fts(unicycle_lookahead=0.2)
+    start = strip_start()
+    x0 = np.array([start[0] - 0.2, start[1], 0.0])
+
+    def rerun(trigger):
+        return simulate_plan(uni, fts, plan, x0, trigger=trigger)
+
+    run = rerun(TriggerDesign(kind="delta", eps=EPS, constants="auto"))
+    with pytest.raises(SimulationError, match="did not cross"):
+        rerun(PeriodicTrigger(period=run.duration, eps=EPS))
+    base = periodic_baseline(run, rerun, rel_tol=0.1)
+    check = rerun(PeriodicTrigger(period=base.period, eps=EPS))
+    assert check.tube_error <= run.tube_error
+    assert base.events == check.n_events and base.period < run.duration

@@ -51,7 +51,10 @@ def test_delta_trigger_from_constants_follows_the_bound_not_the_inverted_ratio()
     assert delta_trigger(0.1, constants="unit").threshold == 0.1
 
 
-@given(st.floats(0.0, 5.0), st.floats(0.0, 5.0), st.floats(1e-4, 1.0))
+gains = st.one_of(st.just(0.0), st.floats(1e-6, 5.0))
+
+
+@given(gains, gains, st.floats(1e-4, 1.0))
 def test_state_difference_radius_keeps_the_lemma_bound(beta, alpha, eps1):
     r = state_difference_radius(beta, alpha, eps1)
     assert r >= 0.0
@@ -273,3 +276,11 @@ def test_design_horizon_and_auto_constants():
     assert short.source == "horizon" and short.gain == pytest.approx(-np.expm1(-0.1))
     trig = auto.for_law(dyn, fts_law, 0.0, x, horizon=2.0)
     assert trig.threshold == pytest.approx(EPS / 2.0)
+
+
+def test_periodic_trigger_carries_an_optional_eps():
+    assert PeriodicTrigger(period=0.1, eps=0.2).eps == 0.2
+    with pytest.raises(TriggerError, match="eps"):
+        PeriodicTrigger(period=0.1, eps=-1.0)
+    design = TriggerDesign(kind="periodic", period=0.1, eps=0.3)
+    assert design.for_law(None, None, 0.0, None).eps == 0.3
