@@ -322,7 +322,7 @@ def random_region(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> P
     n = lo.size
     centre = rng.uniform(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))
     spread = rng.uniform(0.1, 0.4) * (hi - lo).min()
-    count = int(rng.integers(n + 1, 9))
+    count = int(rng.integers(n + 1, 10))
     if n == 2:
         return Polytope.from_vertices(centre + spread * rng.normal(size=(count, n)))
     dirs: list[np.ndarray] = []
@@ -342,7 +342,7 @@ def test_random_instances(seed: int, n: int, fraction: float) -> None:
     if rng.uniform() < 0.5:
         workspace = box([[0, float(rng.uniform(2, 6))] for _ in range(n)])
     else:
-        workspace = Polytope.from_vertices(rng.uniform(0, 5, size=(8 if n == 2 else 10, n)))
+        workspace = random_region(rng, np.zeros(n), np.full(n, 12.0))
         assume(workspace.chebyshev_radius > 0.3)
     lo, hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
     regions = {}
