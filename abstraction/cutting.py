@@ -11,8 +11,8 @@ conforming.
 ``a·x = β`` by splitting mesh *edges* that cross it.  Splitting an edge bisects
 every simplex containing it, so the mesh stays conforming in any dimension.  A
 simplex with several split edges is bisected along them one after the other in
-a *global* order (the index of the new point), so the induced triangulation of a
-face shared by two simplices is the same from both sides.  After all crossing
+a *global* order (longest split edge first, ties by index), so the induced
+triangulation of a face shared by two simplices is the same from both sides.  After all crossing
 edges of a simplex are split, each of its pieces lies on one side: a piece's
 crossing edges are original crossing edges whose two end points it still has,
 and the new points lie on the hyperplane.
@@ -35,6 +35,7 @@ __all__ = [
     "cubes_meeting",
     "cells_near",
     "cut",
+    "settle",
     "keep_cells",
     "compact",
 ]
@@ -45,8 +46,9 @@ class Mesh:
     """A simplicial mesh: ``points`` (P, n) and ``simplices`` (C, n+1) indices into them.
 
     ``origin[c]`` is the (C-order raveled) index of the grid cube cell ``c`` descends
-    from.  The grid has
-    ``counts`` cubes per axis of side ``step`` from ``lo``.
+    from; the grid has ``counts`` cubes per axis of side ``step`` from ``lo``.
+    ``mark``, when set, restricts :func:`cut` to the marked cells (pieces inherit
+    their parent's mark).
     """
 
     points: np.ndarray
@@ -338,6 +340,36 @@ def _section_meets(points: np.ndarray, cells: np.ndarray, d: np.ndarray, tol: fl
     far = section @ A.T - b  # (S, pairs + n + 1, k)
     far = np.where(member[..., None], far, np.inf)
     return ~(far.min(axis=1) >= -tol).any(axis=1)
+
+
+def settle(mesh: Mesh, A: np.ndarray, b: np.ndarray, bbox: np.ndarray, *, tol: float) -> Mesh:
+    """Cut the cells near ``poly = {A x <= b}`` that are neither inside nor beyond a facet.
+
+    "Near" means meeting ``bbox`` (shape ``(n, 2)``, the box of ``poly``).  Such a
+    cell is cut by every facet hyperplane (nothing else selected), after which each
+    of its pieces is on one side of every facet: inside, or beyond a facet.
+    Afterwards every cell is inside ``poly``, beyond one of its facets, or outside
+    its bounding box — in all but the first case it does not meet the interior of
+    ``poly``.  Subdividing a cell keeps that (pieces of a cell inside, or disjoint
+    from, a convex set are too).
+    """
+    lo, hi = bbox[:, 0] - tol, bbox[:, 1] + tol
+    near = cells_near(mesh, lo, hi)
+    cells = mesh.points[mesh.simplices[near]]  # (m, n+1, n)
+    meets = ((cells.min(axis=1) <= hi) & (cells.max(axis=1) >= lo)).all(axis=1)
+    near, cells = near[meets], cells[meets]
+    dist = cells @ A.T - b  # (m, n+1, k)
+    inside = (dist.max(axis=1) <= tol).all(axis=1)
+    beyond = (dist.min(axis=1) >= -tol).any(axis=1)
+    unsettled = near[~inside & ~beyond]
+    if unsettled.size == 0:
+        return mesh
+    mark = np.zeros(mesh.n_cells, dtype=bool)
+    mark[unsettled] = True
+    mesh = replace(mesh, mark=mark)
+    for a, beta in zip(A, b, strict=True):
+        mesh = cut(mesh, a, float(beta), tol=tol, window=(lo, hi))
+    return replace(mesh, mark=None)
 
 
 def keep_cells(mesh: Mesh, mask: np.ndarray) -> Mesh:

@@ -10,8 +10,10 @@ exact.  That is the partition behind the FTS of the paper's Section 4 (the
 discrete abstraction "T" whose product with the Büchi automaton is searched).
 
 :func:`partition` builds one from a workspace polytope and named region
-polytopes; the mesh algorithm lives in :mod:`abstraction.cutting`.
-:func:`check_conforming` is an independent diagnostic used by the tests.
+polytopes; the mesh algorithm lives in :mod:`abstraction.cutting` and
+:mod:`abstraction.mesh`.  :func:`check_conforming` (from :mod:`abstraction.mesh`)
+is a conformity diagnostic.  :class:`Partition` can also be built directly from
+arrays (``points``, ``simplices``, ``labels``, ``region_names``).
 """
 
 from __future__ import annotations
@@ -26,12 +28,12 @@ import numpy as np
 
 from abstraction.cutting import (
     Mesh,
-    cells_near,
     compact,
     cubes_meeting,
     cut,
     keep_cells,
     kuhn_grid,
+    settle,
 )
 from abstraction.exceptions import DimensionError, GeometryError, PartitionLimitError
 from abstraction.mesh import (
@@ -341,37 +343,6 @@ def _check_count(mesh: Mesh, max_cells: int, size: float, what: str) -> None:
         raise _limit_error(mesh.n_cells, max_cells, size, f"cutting by {what} gave")
 
 
-def _settle(mesh: Mesh, poly: Polytope, tol: float, max_cells: int, size: float,
-            what: str) -> Mesh:
-    """Cut every cell meeting ``poly``'s box that is neither inside nor beyond a facet.
-
-    Such a cell is cut by every facet hyperplane (nothing else selected), after
-    which each of its pieces is on one side of every facet: inside, or beyond a
-    facet.  Afterwards every cell is inside ``poly``, beyond one of its facets, or
-    outside its bounding box — in all but the first case it does not meet the
-    interior of ``poly``.  Subdividing a cell keeps that (pieces of a cell inside,
-    or disjoint from, a convex set are too).
-    """
-    lo, hi = poly.bbox[:, 0] - tol, poly.bbox[:, 1] + tol
-    near = cells_near(mesh, lo, hi)
-    cells = mesh.points[mesh.simplices[near]]  # (m, n+1, n)
-    meets = ((cells.min(axis=1) <= hi) & (cells.max(axis=1) >= lo)).all(axis=1)
-    near, cells = near[meets], cells[meets]
-    dist = cells @ poly.A.T - poly.b  # (m, n+1, k)
-    inside = (dist.max(axis=1) <= tol).all(axis=1)
-    beyond = (dist.min(axis=1) >= -tol).any(axis=1)
-    unsettled = near[~inside & ~beyond]
-    if unsettled.size == 0:
-        return mesh
-    mark = np.zeros(mesh.n_cells, dtype=bool)
-    mark[unsettled] = True
-    mesh = replace(mesh, mark=mark)
-    for a, beta in zip(poly.A, poly.b, strict=True):
-        mesh = cut(mesh, a, float(beta), tol=tol, window=(lo, hi))
-        _check_count(mesh, max_cells, size, what)
-    return replace(mesh, mark=None)
-
-
 def _inside(points: np.ndarray, simplices: np.ndarray, region: Polytope, tol: float) -> np.ndarray:
     """Cells with every vertex on the inner side (within ``tol``) of every facet of ``region``."""
     lo, hi = region.bbox[:, 0] - tol, region.bbox[:, 1] + tol
@@ -479,7 +450,8 @@ def partition(
         others = (np.delete(workspace.A, i, axis=0), np.delete(workspace.b, i))
         mesh = cut(mesh, workspace.A[i], float(workspace.b[i]), tol=tol, beyond=others)
         _check_count(mesh, max_cells, size, "the workspace")
-    mesh = _settle(mesh, workspace, tol, max_cells, size, "the workspace")
+    mesh = settle(mesh, workspace.A, workspace.b, workspace.bbox, tol=tol)
+    _check_count(mesh, max_cells, size, "the workspace")
     mesh = keep_cells(mesh, _inside(mesh.points, mesh.simplices, workspace, tol))
     ws_lo, ws_hi = workspace.bbox[:, 0], workspace.bbox[:, 1]
     for name, region in regions.items():
@@ -493,7 +465,8 @@ def partition(
             mesh = cut(mesh, region.A[i], float(region.b[i]), tol=tol, window=window,
                        beyond=others)
             _check_count(mesh, max_cells, size, what)
-        mesh = _settle(mesh, region, tol, max_cells, size, what)
+        mesh = settle(mesh, region.A, region.b, region.bbox, tol=tol)
+        _check_count(mesh, max_cells, size, what)
     mesh = compact(keep_cells(mesh, np.argsort(mesh.origin, kind="stable")))  # cube order
     _check_shapes(mesh)
     names = tuple(regions)
