@@ -241,16 +241,6 @@ class Lasso:
         return self.prefix_cost + self.cycle_cost
 
 
-def _path_edges(prod: Product, costs: np.ndarray, states: list[int]) -> list[int]:
-    """The cheapest product edge between each pair of consecutive states."""
-    edges = []
-    for u, v in zip(states[:-1], states[1:], strict=True):
-        row = np.arange(prod.indptr[u], prod.indptr[u + 1])
-        row = row[prod.targets[row] == v]
-        edges.append(int(row[np.argmin(costs[row])]))
-    return edges
-
-
 def _walk_back(predecessors: np.ndarray, target: int, source: int | None = None) -> list[int]:
     """States from a root of a predecessor tree (or ``source``) down to ``target``."""
     path = [int(target)]
@@ -317,8 +307,8 @@ def _fast(prod: Product, costs: np.ndarray) -> Lasso | Unrealizable:
     return Lasso(
         prod=prod,
         start=prefix[0],
-        prefix_edges=_path_edges(prod, costs, prefix),
-        cycle_edges=_path_edges(prod, costs, cycle),
+        prefix_edges=prod.cheapest_edges(prefix, costs),
+        cycle_edges=prod.cheapest_edges(cycle, costs),
         edge_costs=costs,
         mode="fast",
     )
@@ -463,8 +453,8 @@ def _optimal(prod: Product, costs: np.ndarray) -> Lasso | Unrealizable:
     return Lasso(
         prod=prod,
         start=prefix[0],
-        prefix_edges=_path_edges(prod, costs, prefix),
-        cycle_edges=_path_edges(prod, costs, best_cycle),
+        prefix_edges=prod.cheapest_edges(prefix, costs),
+        cycle_edges=prod.cheapest_edges(best_cycle, costs),
         edge_costs=costs,
         mode="optimal",
     )

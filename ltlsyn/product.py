@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from abstraction.fts import FTS
 from ltlsyn.automaton import BuchiAutomaton
@@ -187,6 +187,19 @@ class Product:
         """Indices of the edges leaving ``state``."""
         return range(int(self.indptr[state]), int(self.indptr[state + 1]))
 
+    def cheapest_edges(self, path: Any, costs: np.ndarray) -> np.ndarray:
+        """The cheapest edge from each state of ``path`` to the next (every step must have one)."""
+        path = np.asarray(path, dtype=np.int64)
+        start = self.indptr[path[:-1]]
+        owner, edges = _ranges(start, self.indptr[path[:-1] + 1] - start)
+        hit = self.targets[edges] == path[1:][owner]
+        owner, edges = owner[hit], edges[hit]
+        order = np.lexsort((costs[edges], owner))
+        first = np.unique(owner[order], return_index=True)[1]
+        if first.size != path.size - 1:
+            raise ProductError("Product.cheapest_edges: two consecutive states are not joined")
+        return edges[order][first]
+
     def graph(self, weights: np.ndarray | None = None) -> sp.csr_matrix:
         """The product as a SciPy sparse matrix for :mod:`scipy.sparse.csgraph`.
 
@@ -313,21 +326,32 @@ def _has_parallel_transitions(fts: FTS) -> bool:
     return bool(graph.nnz < order.size)
 
 
-def _dense(fts: FTS, steps: _Steps, q0: int, cell0: int) -> dict[str, Any]:
-    """Every state ``(c, q)``, numbered ``c * n_q + q``; edges generated in CSR order."""
+def _dense(
+    fts: FTS, steps: _Steps, q0: int, cell0: int, *, cells: np.ndarray | None = None,
+    states: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """All states ``(c, q)``, numbered ``c * n_q + q``; edges generated in CSR order.
+
+    With ``cells`` / ``states`` (boolean mask over cells, array of automaton
+    states) only the edges leaving those pairs are generated; the other states
+    keep no edges.
+    """
     q_count, n = steps.n_q, fts.n_cells
     f_indptr, f_order = fts.csr
-    deg = np.diff(f_indptr)
-    cell_of_pos = np.repeat(np.arange(n), deg)
-    pos = np.arange(f_order.size)
-    # (transition position p, automaton state q) pairs, ordered by source state c*n_q+q
-    slot = (f_indptr[cell_of_pos] * q_count + pos - f_indptr[cell_of_pos])[:, None] + (
-        np.arange(q_count)[None, :] * deg[cell_of_pos][:, None]
+    cell_of_pos = np.repeat(np.arange(n), np.diff(f_indptr))
+    pos = np.arange(f_order.size) if cells is None else np.flatnonzero(cells[cell_of_pos])
+    qs = np.arange(q_count) if states is None else states
+    # (transition position, automaton state) pairs, ordered by source state c * n_q + q
+    src_cell = cell_of_pos[pos]
+    block = np.searchsorted(src_cell, src_cell, side="left")
+    degree = np.searchsorted(src_cell, src_cell, side="right") - block
+    slot = (block * qs.size + np.arange(pos.size) - block)[:, None] + (
+        np.arange(qs.size)[None, :] * degree[:, None]
     )
     pair_pos = np.empty(slot.size, dtype=np.int64)
     pair_q = np.empty(slot.size, dtype=np.int64)
-    pair_pos[slot.ravel()] = np.repeat(pos, q_count)
-    pair_q[slot.ravel()] = np.tile(np.arange(q_count), pos.size)
+    pair_pos[slot.ravel()] = np.repeat(pos, qs.size)
+    pair_q[slot.ravel()] = np.tile(qs, pos.size)
     trans = f_order[pair_pos]
     owner, nxt, edge = steps.moves(fts.targets[trans], pair_q)
     sources = cell_of_pos[pair_pos[owner]] * q_count + pair_q[owner]
@@ -344,6 +368,49 @@ def _dense(fts: FTS, steps: _Steps, q0: int, cell0: int) -> dict[str, Any]:
         "initial": cell0 * q_count + init_next,
         "initial_aut_edges": init_edge,
         "complete": True,
+    }
+
+
+def _reachable_dense(fts: FTS, steps: _Steps, q0: int, cell0: int) -> dict[str, Any]:
+    """The reachable part, by a dense build over the reachable cells and automaton states.
+
+    Cells reachable in the FTS from ``cell0`` and automaton states reachable
+    from ``q0`` (by edges some cell label enables) bound the reachable product;
+    the dense product over them is built in one vectorized pass (no per-level
+    loop), searched breadth first by SciPy, and compacted.
+    """
+    n, q_count = fts.n_cells, steps.n_q
+    indptr, order = fts.csr
+    fts_graph = sp.csr_matrix((np.ones(order.size), fts.targets[order], indptr), shape=(n, n))
+    cells = np.zeros(n, dtype=bool)
+    cells[breadth_first_order(fts_graph, cell0, return_predecessors=False)] = True
+    moves = np.zeros((q_count, q_count), dtype=bool)
+    moves[np.repeat(np.arange(steps.indptr.size - 1) % q_count, np.diff(steps.indptr)),
+          steps.next_state] = True
+    states = np.zeros(q_count, dtype=bool)
+    states[breadth_first_order(sp.csr_matrix(moves), q0, return_predecessors=False)] = True
+    parts = _dense(fts, steps, q0, cell0, cells=cells, states=np.flatnonzero(states))
+    graph = sp.csr_matrix(
+        (np.ones(parts["targets"].size), parts["targets"], parts["indptr"]),
+        shape=(n * q_count, n * q_count),
+    )
+    keep = np.zeros(n * q_count, dtype=bool)
+    for root in parts["initial"].tolist():
+        keep[breadth_first_order(graph, root, return_predecessors=False)] = True
+    renumber = np.cumsum(keep) - 1
+    degree = np.diff(parts["indptr"])
+    edge_kept = np.repeat(keep, degree)
+    new_indptr = np.zeros(int(keep.sum()) + 1, dtype=np.int64)
+    np.cumsum(degree[keep], out=new_indptr[1:])
+    return {
+        **parts,
+        "cells": parts["cells"][keep],
+        "aut_states": parts["aut_states"][keep],
+        "indptr": new_indptr,
+        "targets": renumber[parts["targets"][edge_kept]],
+        "transitions": parts["transitions"][edge_kept],
+        "aut_edges": parts["aut_edges"][edge_kept],
+        "initial": renumber[parts["initial"]],
     }
 
 
@@ -511,10 +578,10 @@ def build_product(
         )
     steps = _steps(fts, aut)
     parallel = _has_parallel_transitions(fts)
-    if reachable_only:
-        parts = _explore(
-            fts, aut, steps, int(cell0), stop_at_lasso=stop_at_lasso, parallel=parallel
-        )
+    if stop_at_lasso:
+        parts = _explore(fts, aut, steps, int(cell0), stop_at_lasso=True, parallel=parallel)
+    elif reachable_only:
+        parts = _reachable_dense(fts, steps, aut.initial, int(cell0))
     else:
         parts = _dense(fts, steps, aut.initial, int(cell0))
     return Product(fts=fts, aut=aut, cell0=int(cell0), parallel_edges=parallel, **parts)

@@ -9,7 +9,7 @@ import shutil
 import subprocess
 
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import ltlsyn.export
@@ -26,6 +26,8 @@ from tests.reference.ltl import formulas, lassos, to_spot
 
 DOT = shutil.which("dot")
 NODE = re.compile(r'^  (s\d+) \[label="c(\d+) q(\d+)\\n\{([^}]*)\}"(.*)\];$')
+# drawing a case translates a formula and searches a product: slow, sometimes rejected
+SLOW_DRAWS = [HealthCheck.too_slow, HealthCheck.filter_too_much]
 EDGE = re.compile(r"^  (s\d+) -> (s\d+)(?: \[(.*)\])?;$")
 
 
@@ -57,7 +59,7 @@ def lasso_cases(draw: st.DrawFn) -> tuple[FTS, object, Lasso]:
     return fts, aut, lasso
 
 
-@settings(max_examples=60)
+@settings(max_examples=60, suppress_health_check=SLOW_DRAWS)
 @given(lasso_cases())
 def test_product_dot_names_states_and_highlights_exactly_the_lasso(case):
     fts, aut, lasso = case
@@ -88,7 +90,7 @@ def test_product_dot_names_states_and_highlights_exactly_the_lasso(case):
 
 
 @pytest.mark.skipif(DOT is None, reason="Graphviz 'dot' is not installed")
-@settings(max_examples=15)
+@settings(max_examples=15, suppress_health_check=SLOW_DRAWS)
 @given(lasso_cases())
 def test_graphviz_renders_the_product_and_the_fts(case):
     fts, _, lasso = case

@@ -8,7 +8,7 @@ import json
 import math
 
 import pytest
-from hypothesis import assume, given
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import ltlsyn.plan
@@ -75,6 +75,7 @@ def hand_plan() -> Plan:
     return Plan(start_cell=0, start_aut_state=0, prefix=(go,), cycle=(back, loop))
 
 
+@settings(suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(found_plans())
 def test_plan_is_the_projection_of_its_lasso(case):
     fts, aut, formula, lasso, p = case

@@ -1,0 +1,286 @@
+"""Product benchmark: accepting-lasso search on N×N grids against Spot and networkx.
+
+Run ``python -m benchmarks.product`` (options: ``--sizes``, ``--repeats``,
+``--networkx-max-n``, ``--quick``).  It prints a table and writes
+``benchmarks/results/product.json``: one row per (N, formula, impl) with ``N``,
+``formula``, ``impl``, ``product_states``, ``product_edges``, ``seconds``
+(median of the repeats), ``cost`` and details, plus a summary with the ratios
+and the fitted exponent of time against N².
+
+Instance: an N×N 4-connected grid FTS with a self-loop on every cell, cell
+centres one unit apart (cost = Euclidean distance, so 1 per move and 0 per
+stay), start in the top-left corner; ``a`` on a block in the top-right
+corner, ``b`` on a block in the bottom-right corner, ``c`` on a wall between
+them that reaches the right edge (each N/5 cells thick).
+
+Implementations, in the same process on the same instance:
+
+* ``fast``: :func:`ltlsyn.product.build_product` (on the fly, stopping early
+  once a lasso is in sight) + :func:`ltlsyn.lasso.find_lasso` ``mode="fast"``;
+* ``optimal``: the whole reachable product + ``mode="optimal"`` (exact minimum
+  of prefix + cycle cost);
+* ``spot``: Spot's own on-the-fly product and emptiness check of the FTS (as a
+  Kripke-like HOA automaton, :func:`ltlsyn.export.fts_to_hoa`) with the
+  formula's automaton, via :func:`ltlsyn.spot_adapter.hoa_intersects`; only the
+  check is timed (``seconds``), parsing is reported as ``parse_seconds``;
+* ``networkx``: the obvious Python implementation of the optimal search: the
+  reachable product as an ``nx.DiGraph`` built by a loop, strongly connected
+  components, a multi-source Dijkstra from the initial states, then for each
+  accepting state on a cycle, in order of its prefix cost, a Dijkstra from it
+  (cut off at the best total so far) for its cheapest cycle, stopping when the
+  prefix cost alone reaches the best total.  Its cost must equal ``optimal``'s.
+
+Targets (2-core machine): ``fast`` within 2× of ``spot``; ``optimal`` at least
+10× faster than ``networkx``; time growing linearly in N² (exponent ≈ 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+
+from abstraction.fts import FTS
+from ltlsyn.automaton import BuchiAutomaton
+from ltlsyn.export import fts_to_hoa
+from ltlsyn.lasso import Lasso, find_lasso, transition_costs
+from ltlsyn.product import build_product
+from ltlsyn.spot_adapter import hoa_intersects, translate
+from tests.ltlsyn.random_fts import grid_fts
+
+RESULTS = Path(__file__).parent / "results" / "product.json"
+FORMULAS = ("GF a & GF b & G !c", "F(a & F(b & F c))", "(!b U a) & F b & G !c")
+SIZES = (50, 100, 200, 400)
+QUICK_SIZES = (20, 40)
+
+
+def benchmark_fts(n: int) -> FTS:
+    """The N×N grid with the a, b, c blocks described in the module docstring."""
+    k = max(1, n // 5)
+
+    def label_of(r: int, c: int) -> frozenset[str]:
+        if r < k and c >= n - k:
+            return frozenset({"a"})
+        if r >= n - k and c >= n - k:
+            return frozenset({"b"})
+        if 2 * k <= r < 3 * k and c >= 2 * k:
+            return frozenset({"c"})
+        return frozenset()
+
+    return grid_fts(n, n, label_of)
+
+
+def networkx_optimal(fts: FTS, aut: BuchiAutomaton, cell0: int, costs: np.ndarray) -> dict:
+    """The straightforward networkx implementation (see the module docstring)."""
+    successors: dict[tuple[int, frozenset[str]], list[int]] = {}
+
+    def moves(q: int, label: frozenset[str]) -> list[int]:
+        key = (q, label)
+        if key not in successors:
+            successors[key] = sorted({
+                int(t) for s, t, g in zip(aut.sources, aut.targets, aut.guards, strict=True)
+                if s == q and g.holds(label & frozenset(aut.atoms))
+            })
+        return successors[key]
+
+    graph = nx.DiGraph()
+    initial = [(cell0, q) for q in moves(aut.initial, fts.labels[cell0])]
+    graph.add_nodes_from(initial)
+    stack, seen = list(initial), set(initial)
+    out = [fts.out_transitions(c).tolist() for c in range(fts.n_cells)]
+    targets = fts.targets.tolist()
+    while stack:
+        cell, q = node = stack.pop()
+        for e in out[cell]:
+            nxt_cell = targets[e]
+            for nxt_q in moves(q, fts.labels[nxt_cell]):
+                nxt = (nxt_cell, nxt_q)
+                w = float(costs[e])
+                if not graph.has_edge(node, nxt) or graph[node][nxt]["weight"] > w:
+                    graph.add_edge(node, nxt, weight=w)
+                if nxt not in seen:
+                    seen.add(nxt)
+                    stack.append(nxt)
+    on_cycle = set()
+    for component in nx.strongly_connected_components(graph):
+        if len(component) > 1:
+            on_cycle |= component
+    on_cycle |= {u for u, v in nx.selfloop_edges(graph)}
+    prefix = nx.multi_source_dijkstra_path_length(graph, set(initial))
+    candidates = sorted(
+        (d, s) for s, d in prefix.items() if s[1] in aut.accepting and s in on_cycle
+    )
+    best = math.inf
+    for d, s in candidates:
+        if d >= best:
+            break
+        back = nx.single_source_dijkstra_path_length(graph, s, cutoff=best - d)
+        cycle = min(
+            (back[u] + graph[u][s]["weight"] for u in graph.predecessors(s) if u in back),
+            default=math.inf,
+        )
+        best = min(best, d + cycle)
+    return {"cost": best, "states": graph.number_of_nodes(), "edges": graph.number_of_edges()}
+
+
+def median_time(run, repeats: int) -> tuple[float, object]:
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+def measure(n: int, text: str, repeats: int, with_networkx: bool) -> list[dict]:
+    fts = benchmark_fts(n)
+    aut = translate(text)
+    base = {"N": n, "formula": text, "cells": fts.n_cells, "transitions": fts.n_transitions}
+    rows = []
+
+    def fast():
+        part = build_product(fts, aut, 0, stop_at_lasso=True)
+        return part, find_lasso(part, mode="fast")
+
+    seconds, (part, lasso) = median_time(fast, repeats)
+    rows.append({**base, "impl": "fast", "product_states": part.n_states,
+                 "product_edges": part.n_edges, "complete": part.complete, "seconds": seconds,
+                 "cost": lasso.cost if isinstance(lasso, Lasso) else None})
+
+    def optimal():
+        whole = build_product(fts, aut, 0)
+        return whole, find_lasso(whole, mode="optimal")
+
+    seconds, (whole, best) = median_time(optimal, repeats)
+    build_seconds, _ = median_time(lambda: build_product(fts, aut, 0), repeats)
+    optimal_cost = best.cost if isinstance(best, Lasso) else None
+    rows.append({**base, "impl": "optimal", "product_states": whole.n_states,
+                 "product_edges": whole.n_edges, "seconds": seconds,
+                 "build_seconds": build_seconds, "cost": optimal_cost})
+
+    hoa_start = time.perf_counter()
+    fts_hoa = fts_to_hoa(fts, 0, aut.atoms)
+    hoa_seconds = time.perf_counter() - hoa_start
+    checks, totals = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        checks.append(hoa_intersects(fts_hoa, aut.hoa))
+        totals.append(time.perf_counter() - start)
+    check_seconds = statistics.median(c.seconds for c in checks)
+    rows.append({**base, "impl": "spot", "product_states": whole.n_states,
+                 "product_edges": whole.n_edges, "seconds": check_seconds,
+                 "parse_seconds": statistics.median(totals) - check_seconds,
+                 "hoa_text_seconds": hoa_seconds, "nonempty": checks[0].nonempty, "cost": None})
+    if isinstance(lasso, Lasso) != checks[0].nonempty:
+        raise SystemExit(f"disagreement with Spot on N={n}, {text!r}")
+
+    if with_networkx:
+        costs = transition_costs(fts, "distance")
+        start = time.perf_counter()
+        baseline = networkx_optimal(fts, aut, 0, costs)
+        seconds = time.perf_counter() - start
+        rows.append({**base, "impl": "networkx", "product_states": baseline["states"],
+                     "product_edges": baseline["edges"], "seconds": seconds,
+                     "cost": baseline["cost"] if math.isfinite(baseline["cost"]) else None,
+                     "repeats": 1})
+        theirs = baseline["cost"] if math.isfinite(baseline["cost"]) else None
+        agree = (theirs is None) == (optimal_cost is None) and (
+            theirs is None or math.isclose(theirs, optimal_cost, rel_tol=1e-9, abs_tol=1e-9)
+        )
+        if not agree:
+            raise SystemExit(
+                f"networkx cost {theirs} differs from optimal {optimal_cost} on N={n}, {text!r}"
+            )
+    for row in rows:
+        row.setdefault("repeats", repeats)
+    return rows
+
+
+def exponent(rows: list[dict], impl: str, text: str) -> float | None:
+    """Least-squares slope of log(seconds) against log(N²)."""
+    pts = [(r["N"] ** 2, r["seconds"]) for r in rows if r["impl"] == impl
+           and r["formula"] == text and r["seconds"] > 0]
+    if len(pts) < 2:
+        return None
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def summarize(rows: list[dict]) -> dict:
+    by = {(r["N"], r["formula"], r["impl"]): r for r in rows}
+    ratios = []
+    for (n, text, impl), row in by.items():
+        if impl != "optimal":
+            continue
+        spot = by[(n, text, "spot")]["seconds"]
+        entry = {"N": n, "formula": text, "fast_over_spot": by[(n, text, "fast")]["seconds"] / spot}
+        if (n, text, "networkx") in by:
+            entry["networkx_over_optimal"] = by[(n, text, "networkx")]["seconds"] / row["seconds"]
+        ratios.append(entry)
+    exponents = {
+        impl: {text: exponent(rows, impl, text) for text in FORMULAS}
+        for impl in ("fast", "optimal", "spot", "networkx")
+    }
+    fast_ok = all(r["fast_over_spot"] <= 2.0 for r in ratios)
+    nx_ratios = [r["networkx_over_optimal"] for r in ratios if "networkx_over_optimal" in r]
+    return {
+        "ratios": ratios,
+        "exponent_vs_N2": exponents,
+        "targets": {
+            "fast_within_2x_of_spot": fast_ok,
+            "worst_fast_over_spot": max(r["fast_over_spot"] for r in ratios),
+            "optimal_10x_faster_than_networkx": bool(nx_ratios) and min(nx_ratios) >= 10.0,
+            "least_networkx_over_optimal": min(nx_ratios) if nx_ratios else None,
+        },
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--networkx-max-n", type=int, default=max(SIZES),
+                        help="run the networkx baseline only up to this N (it is slow)")
+    parser.add_argument("--quick", action="store_true", help=f"sizes {QUICK_SIZES}, 1 repeat")
+    args = parser.parse_args(argv)
+    sizes, repeats = (QUICK_SIZES, 1) if args.quick else (args.sizes, args.repeats)
+    rows: list[dict] = []
+    header = (f"{'N':>4} {'formula':<24} {'impl':<9} {'states':>9} {'edges':>9} "
+              f"{'seconds':>9} {'cost':>8}  note")
+    print(header)
+    print("-" * len(header))
+    for n in sizes:
+        for text in FORMULAS:
+            new = measure(n, text, repeats, with_networkx=n <= args.networkx_max_n)
+            rows += new
+            by = {r["impl"]: r for r in new}
+            for row in new:
+                note = ""
+                if row["impl"] == "fast":
+                    note = f"{row['seconds'] / by['spot']['seconds']:.2f}x spot"
+                elif row["impl"] == "networkx":
+                    note = f"{row['seconds'] / by['optimal']['seconds']:.1f}x optimal"
+                elif row["impl"] == "spot":
+                    note = f"parse {row['parse_seconds']:.3f} s"
+                cost = "-" if row["cost"] is None else f"{row['cost']:.0f}"
+                print(f"{n:>4} {text:<24} {row['impl']:<9} {row['product_states']:>9} "
+                      f"{row['product_edges']:>9} {row['seconds']:>9.4f} {cost:>8}  {note}")
+    summary = summarize(rows)
+    print("\nexponent of time vs N² (least squares over the sizes run):")
+    for impl, per in summary["exponent_vs_N2"].items():
+        values = ", ".join(f"{t}: {'-' if v is None else f'{v:.2f}'}" for t, v in per.items())
+        print(f"  {impl:<9} {values}")
+    print("targets:", json.dumps(summary["targets"]))
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps({"rows": rows, "summary": summary}, indent=2) + "\n")
+    print(f"\nwrote {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()
