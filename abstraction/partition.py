@@ -299,6 +299,11 @@ DEGENERACY_RATIO = 1e-13
 #: region faces (:func:`abstraction.mesh.snap_points`).
 SNAP_FRACTION = 0.25
 
+#: When the cuts leave a numerically flat cell (regions' facets meeting the grid in a
+#: near-degenerate way), the partition is rebuilt with the grid step reduced by 3.7 %,
+#: up to this many grids in all, before giving up with an error.
+GRID_ATTEMPTS = 4
+
 def _check_inputs(workspace: Any, regions: Any, max_cell_size: Any, max_cells: Any) -> float:
     if not isinstance(workspace, Polytope):
         raise GeometryError(
@@ -405,8 +410,10 @@ def partition(
        interior of a region without lying in it would cross a facet hyperplane at
        a point of that facet's relative interior, so step 3 leaves none.
 
-    Slivers are possible where region facets nearly meet; a numerically flat cell
-    is reported as an error instead of being returned.
+    Thin cells are possible where region facets nearly meet.  When a cell comes
+    out numerically flat, the grid step is reduced slightly and the partition
+    rebuilt (deterministically, at most ``GRID_ATTEMPTS`` grids); if every attempt
+    leaves one, a ``GeometryError`` says where — flat cells are never returned.
 
     Parameters
     ----------
@@ -438,14 +445,44 @@ def partition(
     size = _check_inputs(workspace, regions, max_cell_size, max_cells)
     tol = workspace.tol
     # grid points move up to SNAP_FRACTION of a step; cut points are convex combinations
-    mesh = _grid_mesh(workspace, size / (1.0 + 2.0 * SNAP_FRACTION), size, max_cells, tol)
+    step = size / (1.0 + 2.0 * SNAP_FRACTION)
+    for attempt in range(GRID_ATTEMPTS):
+        mesh = _cut_mesh(workspace, regions, step * (1.0 - 0.037 * attempt), size, max_cells)
+        flat = _flat_cell(mesh)
+        if flat is None:
+            break
+    else:
+        raise GeometryError(
+            f"partition: cutting by the region facets left a numerically flat cell near "
+            f"{np.round(flat, 6).tolist()} with {GRID_ATTEMPTS} slightly different grid steps "
+            "(facets of the regions nearly meet there at a tiny angle or distance, or a "
+            "region has a feature far smaller than max_cell_size); merge nearly coincident "
+            "regions or vertices, or use fewer sides for balls and expansions"
+        )
+    names = tuple(regions)
+    member = np.zeros((mesh.n_cells, len(names)), dtype=bool)
+    for k, region in enumerate(regions.values()):
+        member[:, k] = _inside(mesh.points, mesh.simplices, region, tol)
+    distinct, which = np.unique(np.packbits(member, axis=1), axis=0, return_inverse=True)
+    sets = [frozenset(nm for nm, bit in zip(names, row, strict=True) if bit)
+            for row in np.unpackbits(distinct, axis=1, count=len(names)).astype(bool)]
+    labels = tuple(sets[w] for w in which.ravel().tolist())
+    return Partition(points=mesh.points, simplices=mesh.simplices, labels=labels,
+                     region_names=names)
+
+
+def _cut_mesh(workspace: Polytope, regions: Mapping[str, Polytope], step: float, size: float,
+              max_cells: int) -> Mesh:
+    """Steps 1–3 of :func:`partition` with the given grid step."""
+    tol = workspace.tol
+    mesh = _grid_mesh(workspace, step, size, max_cells, tol)
     targets = polytope_faces(workspace)
     for region in regions.values():
         targets.extend(polytope_faces(region))
-    step = float(mesh.step.min())
     fixed = boundary_points(mesh.simplices, len(mesh.points))
+    reach = SNAP_FRACTION * float(mesh.step.min())
     mesh = replace(mesh, points=snap_points(mesh.points, mesh.simplices, fixed, targets,
-                                            reach=SNAP_FRACTION * step))
+                                            reach=reach))
     for i in range(workspace.n_facets):
         others = (np.delete(workspace.A, i, axis=0), np.delete(workspace.b, i))
         mesh = cut(mesh, workspace.A[i], float(workspace.b[i]), tol=tol, beyond=others)
@@ -467,22 +504,11 @@ def partition(
             _check_count(mesh, max_cells, size, what)
         mesh = settle(mesh, region.A, region.b, region.bbox, tol=tol)
         _check_count(mesh, max_cells, size, what)
-    mesh = compact(keep_cells(mesh, np.argsort(mesh.origin, kind="stable")))  # cube order
-    _check_shapes(mesh)
-    names = tuple(regions)
-    member = np.zeros((mesh.n_cells, len(names)), dtype=bool)
-    for k, region in enumerate(regions.values()):
-        member[:, k] = _inside(mesh.points, mesh.simplices, region, tol)
-    distinct, which = np.unique(np.packbits(member, axis=1), axis=0, return_inverse=True)
-    sets = [frozenset(nm for nm, bit in zip(names, row, strict=True) if bit)
-            for row in np.unpackbits(distinct, axis=1, count=len(names)).astype(bool)]
-    labels = tuple(sets[w] for w in which.ravel().tolist())
-    return Partition(points=mesh.points, simplices=mesh.simplices, labels=labels,
-                     region_names=names)
+    return compact(keep_cells(mesh, np.argsort(mesh.origin, kind="stable")))  # cube order
 
 
-def _check_shapes(mesh: Mesh) -> None:
-    """Raise a clear error instead of handing out a numerically flat cell."""
+def _flat_cell(mesh: Mesh) -> np.ndarray | None:
+    """Centroid of a numerically flat cell (see ``DEGENERACY_RATIO``), or ``None``."""
     corners = mesh.points[mesh.simplices]
     n = mesh.points.shape[1]
     longest = np.zeros(mesh.n_cells)
@@ -491,11 +517,4 @@ def _check_shapes(mesh: Mesh) -> None:
             longest = np.maximum(longest, np.linalg.norm(corners[:, i] - corners[:, j], axis=1))
     volume = np.abs(np.linalg.det(corners[:, 1:] - corners[:, :1]))
     flat = np.flatnonzero(volume <= DEGENERACY_RATIO * longest**n)
-    if flat.size:
-        where = corners[flat[0]].mean(axis=0)
-        raise GeometryError(
-            f"partition: cutting by the region facets left a numerically flat cell near "
-            f"{np.round(where, 6).tolist()} (facets of the regions nearly meet there at a tiny "
-            "angle or distance); change max_cell_size slightly, merge nearly coincident "
-            "regions, or use fewer sides for balls and expansions"
-        )
+    return corners[flat[0]].mean(axis=0) if flat.size else None

@@ -312,26 +312,12 @@ def test_four_dimensional_boxes() -> None:
 
 
 def random_region(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> Polytope:
-    """A random hull; in 3-D of points on a sphere at least 0.35 rad apart.
-
-    Partitions resolve every feature of a region exactly, so in 3-D a hull with
-    features far below the cell size (nearly coincident vertices) can only give
-    flat cells (see the partition docstring); such regions are kept out here and
-    tested separately (:func:`test_tiny_features_give_a_clear_error_or_a_valid_mesh`).
-    """
+    """The hull of a few normal points around a point near the box ``[lo, hi]``."""
     n = lo.size
     centre = rng.uniform(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))
     spread = rng.uniform(0.1, 0.4) * (hi - lo).min()
-    count = int(rng.integers(n + 1, 10))
-    if n == 2:
-        return Polytope.from_vertices(centre + spread * rng.normal(size=(count, n)))
-    dirs: list[np.ndarray] = []
-    while len(dirs) < count:
-        u = rng.normal(size=n)
-        u /= np.linalg.norm(u)
-        if all(np.arccos(np.clip(u @ w, -1, 1)) >= 0.35 for w in dirs):
-            dirs.append(u)
-    return Polytope.from_vertices(centre + spread * np.array(dirs))
+    return Polytope.from_vertices(centre + spread * rng.normal(size=(int(rng.integers(n + 1, 10)),
+                                                                     n)))
 
 
 @settings(max_examples=150)
