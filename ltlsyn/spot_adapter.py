@@ -16,13 +16,28 @@ The adapter speaks Spot on one side and plain ltlsyn data on the other:
 Spot's exceptions never escape: they are re-raised as :mod:`ltlsyn.exceptions`
 classes.  All Spot objects share one BDD dictionary (:data:`_DICT`).
 
-Limits: a formula may have at most :data:`MAX_FORMULA_CHARS` characters, and its
-syntax tree, counted after rewriting into negation normal form (one node per
-operator or atom occurrence), at most :data:`MAX_FORMULA_NODES` nodes; above them
+Limits on the input: a formula may have at most :data:`MAX_FORMULA_CHARS`
+characters, :data:`MAX_FORMULA_ATOMS` atoms, and a syntax tree, counted after
+rewriting into negation normal form (one node per operator or atom occurrence),
+of at most :data:`MAX_FORMULA_NODES` nodes; above them
 :class:`~ltlsyn.exceptions.FormulaTooLargeError` is raised before Spot's
-translator runs.  The limits bound the input, not the translator's worst case,
-which is exponential (a conjunction of four fairness implications
-``GF p -> GF q`` already takes seconds).
+translator runs.
+
+Bounded translation.  Those limits bound the input, not the translator, whose
+worst case is exponential: on a conjunction of four fairness implications
+``GF p -> GF q`` (35 nodes) Spot's high-effort translation runs for minutes
+(its simulation-based reductions), while the low-effort one answers in 20 ms.
+So :func:`translate` works within a :class:`TranslationBudget`: a formula of at
+most :data:`INLINE_NODES` nodes is translated in this process at high effort
+(measured: under 0.2 s on 2,000 random formulas of that size); a larger one is
+translated at high effort in a child process (:mod:`ltlsyn.isolation`) for at
+most ``high_effort_seconds``, then, if that did not finish, at low effort
+(:data:`FALLBACK_OPTIONS`: same language, possibly more states) for at most
+``fallback_seconds``; if neither finishes, :class:`FormulaTooLargeError` says so.
+Both attempts give state-based Büchi automata of the formula's language.  The
+conversion to our data is bounded too: at most :data:`MAX_AUTOMATON_EDGES` edges
+and :data:`MAX_GUARD_CUBES` cubes per guard.  ``python -m benchmarks.translation``
+measures the choices.
 """
 
 from __future__ import annotations
@@ -39,6 +54,7 @@ import spot
 from spot import buddy
 
 from ltlsyn.automaton import BuchiAutomaton, Cube, Guard, automaton_to_dot, label_of
+from ltlsyn.budget import DEFAULT_BUDGET, Effort, Translation, TranslationBudget
 from ltlsyn.exceptions import (
     AutomatonError,
     FormulaError,
@@ -48,6 +64,7 @@ from ltlsyn.exceptions import (
     LtlsynError,
     UnsupportedOperatorError,
 )
+from ltlsyn.isolation import Status, can_isolate, run_isolated
 
 if TYPE_CHECKING:
     from ltlsyn.formula import Formula
@@ -56,12 +73,22 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_FORMULA_CHARS",
     "MAX_FORMULA_NODES",
+    "MAX_FORMULA_ATOMS",
+    "MAX_GUARD_CUBES",
+    "MAX_AUTOMATON_EDGES",
+    "INLINE_NODES",
     "TRANSLATION_OPTIONS",
+    "FALLBACK_OPTIONS",
     "ParsedLtl",
     "SpotCheck",
+    "TranslationBudget",
+    "DEFAULT_BUDGET",
+    "Effort",
+    "Translation",
     "parse_ltl",
     "substitute_literals",
     "translate",
+    "translate_bounded",
     "load_hoa",
     "automaton_to_dot",
     "accepts_word",
@@ -74,8 +101,18 @@ __all__ = [
 MAX_FORMULA_CHARS = 10_000
 #: Largest formula accepted: nodes of its syntax tree in negation normal form.
 MAX_FORMULA_NODES = 500
+#: Most atomic propositions a formula may use.
+MAX_FORMULA_ATOMS = 64
+#: Formulas of at most this many nodes are translated in process (no time bound).
+INLINE_NODES = 20
+#: Most edges of an automaton converted to a :class:`BuchiAutomaton`.
+MAX_AUTOMATON_EDGES = 1_000_000
+#: Most cubes of one edge guard in sum-of-products form.
+MAX_GUARD_CUBES = 4096
 #: Options of Spot's translator: Büchi, state-based acceptance, small, high effort.
 TRANSLATION_OPTIONS = ("Buchi", "sbacc", "small", "high")
+#: The cheap translation used when the high-effort one runs out of time.
+FALLBACK_OPTIONS = ("Buchi", "sbacc", "any", "low")
 
 _DICT = spot.make_bdd_dict()
 
@@ -267,7 +304,8 @@ def parse_ltl(text: str) -> ParsedLtl:
     UnsupportedOperatorError
         The formula uses ``X`` or a PSL/SERE construct.
     FormulaTooLargeError
-        Above :data:`MAX_FORMULA_CHARS` characters or :data:`MAX_FORMULA_NODES` nodes.
+        Above :data:`MAX_FORMULA_CHARS` characters, :data:`MAX_FORMULA_NODES` nodes
+        or :data:`MAX_FORMULA_ATOMS` atoms.
 
     Examples
     --------
@@ -286,6 +324,13 @@ def parse_ltl(text: str) -> ParsedLtl:
                 "split the specification or avoid nesting <-> and xor, which double in NNF"
             )
         positive, negative = _fold(nnf, _literal_atoms)
+    n_atoms = len(positive | negative)
+    if n_atoms > MAX_FORMULA_ATOMS:
+        raise FormulaTooLargeError(
+            f"the formula uses {n_atoms} atoms, more than the limit of {MAX_FORMULA_ATOMS} "
+            "(the automaton's letters are sets of atoms); merge regions the formula treats "
+            "alike into one region, or split the specification"
+        )
     return ParsedLtl(
         text=str(f),
         nnf=str(nnf),
@@ -369,35 +414,109 @@ def _formula_text(formula: Any) -> str:
     return text
 
 
+@dataclass(frozen=True)
+class _Translated:
+    """A cached Spot translation: the Spot automaton and how it was made."""
+
+    aut: Any
+    effort: Effort
+    isolated: bool
+    seconds: float
+
+
+def _nnf_size(f: Any) -> int:
+    return max(_tree_size(f), _tree_size(spot.negative_normal_form(f)))
+
+
+def _hoa_work(f: Any, options: tuple[str, ...]) -> Callable[[], bytes]:
+    """What the child process computes: the HOA text of Spot's translation of ``f``."""
+
+    def work() -> bytes:
+        return spot.translate(f, *options, dict=_DICT).to_str("hoa").encode()
+
+    return work
+
+
+def _shown(text: str) -> str:
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _translate_isolated(f: Any, text: str, budget: TranslationBudget) -> _Translated:
+    """High effort in a child process, then low effort; an error if neither finishes."""
+    start = time.perf_counter()
+    attempts = (
+        (Effort.HIGH, TRANSLATION_OPTIONS, budget.high_effort_seconds),
+        (Effort.LOW, FALLBACK_OPTIONS, budget.fallback_seconds),
+    )
+    ran_out = "time"
+    for effort, options, seconds in attempts:
+        outcome = run_isolated(
+            _hoa_work(f, options), seconds=seconds, memory_bytes=budget.memory_bytes
+        )
+        if outcome.status is Status.DONE:
+            aut = _parse_hoa(outcome.data.decode())
+            return _Translated(aut, effort, True, time.perf_counter() - start)
+        if outcome.status is Status.FAILED:
+            if "memory" not in outcome.detail and "killed by signal" not in outcome.detail:
+                raise AutomatonError(f"Spot failed while translating {text!r}: {outcome.detail}")
+            ran_out = "memory"
+    raise FormulaTooLargeError(
+        f"Spot could not translate the formula '{_shown(text)}' within its budget "
+        f"({budget.high_effort_seconds:g} s at high effort, then {budget.fallback_seconds:g} s "
+        f"at low effort, {budget.memory_bytes / 2**30:g} GiB each; it ran out of {ran_out}): "
+        "its automaton is too large, and each conjunct such as 'GF a -> GF b' or 'F a' can "
+        "double it. Simplify or split the specification, or pass translate() a larger "
+        "TranslationBudget"
+    )
+
+
 @lru_cache(maxsize=256)
-def _translate_text(text: str) -> Any:
+def _translate_text(text: str, budget: TranslationBudget) -> _Translated:
     """Spot's state-based Büchi automaton of checked formula text (cached, never mutated)."""
     with _spot_errors(f"translating {text!r}"):
         f = _parse_spot(text, max_chars=None)
-        aut = spot.translate(f, *TRANSLATION_OPTIONS, dict=_DICT)
-        aut.set_name(text)
-    return aut
+        if _nnf_size(f) <= INLINE_NODES or not can_isolate():
+            start = time.perf_counter()
+            aut = spot.translate(f, *TRANSLATION_OPTIONS, dict=_DICT)
+            done = _Translated(aut, Effort.HIGH, False, time.perf_counter() - start)
+        else:
+            done = _translate_isolated(f, text, budget)
+        done.aut.set_name(text)
+    return done
 
 
-def _guard_of_formula(f: Any) -> Guard:
-    """A Boolean formula in sum-of-products form (Spot's ``bdd_to_formula``) → Guard."""
-    kind = f.kindstr()
-    if kind == "ff":
-        return Guard(cubes=())
-    terms = list(f) if kind == "Or" else [f]
-    cubes = []
-    for term in terms:
-        lits = list(term) if term.kindstr() == "And" else [term]
-        pos: set[str] = set()
-        neg: set[str] = set()
-        for lit in lits:
-            if lit.kindstr() == "ap":
-                pos.add(lit.ap_name())
-            elif lit.kindstr() == "Not" and lit[0].kindstr() == "ap":
-                neg.add(lit[0].ap_name())
-            elif lit.kindstr() != "tt":
-                raise AutomatonError(f"edge guard '{f}' is not a sum of products of literals")
-        cubes.append(Cube(pos=frozenset(pos), neg=frozenset(neg)))
+def _cube_of_term(term: Any, guard: Any) -> Cube:
+    """A conjunction of literals (one cube of Spot's ISOP) → :class:`Cube`."""
+    lits = list(term) if term.kindstr() == "And" else [term]
+    pos: set[str] = set()
+    neg: set[str] = set()
+    for lit in lits:
+        if lit.kindstr() == "ap":
+            pos.add(lit.ap_name())
+        elif lit.kindstr() == "Not" and lit[0].kindstr() == "ap":
+            neg.add(lit[0].ap_name())
+        elif lit.kindstr() != "tt":
+            raise AutomatonError(f"edge guard '{guard}' is not a sum of products of literals")
+    return Cube(pos=frozenset(pos), neg=frozenset(neg))
+
+
+def _guard_of_bdd(cond: Any, bdict: Any, too_large: type[LtlsynError]) -> Guard:
+    """An edge condition → :class:`Guard`, cube by cube of its irredundant sum of products.
+
+    The cubes are enumerated one at a time (Minato's ISOP), so a condition with
+    exponentially many cubes (``(a0 | b0) & (a1 | b1) & …``) stops at
+    :data:`MAX_GUARD_CUBES` with ``too_large`` instead of filling the memory.
+    """
+    isop = spot.minato_isop(cond)
+    cubes: list[Cube] = []
+    while (cube := isop.next()) != buddy.bddfalse:
+        if len(cubes) == MAX_GUARD_CUBES:
+            raise too_large(
+                f"an edge guard of the automaton has more than {MAX_GUARD_CUBES} cubes in "
+                "sum-of-products form (a Boolean combination of many independent choices, "
+                "such as '(a0 | b0) & (a1 | b1) & …'); merge regions or split the specification"
+            )
+        cubes.append(_cube_of_term(spot.bdd_to_formula(cube, bdict), cond))
     return Guard(cubes=tuple(cubes))
 
 
@@ -414,8 +533,15 @@ def _as_sba(aut: Any) -> Any:
 
 def _from_spot(aut: Any, *, formula: str = "") -> BuchiAutomaton:
     """Spot automaton → our :class:`BuchiAutomaton` (state-based Büchi)."""
+    too_large = FormulaTooLargeError if formula else AutomatonError
     with _spot_errors("reading the automaton Spot produced"):
         aut = _as_sba(aut)
+        if aut.num_edges() > MAX_AUTOMATON_EDGES:
+            what = f"of the formula '{_shown(formula)}' " if formula else ""
+            raise too_large(
+                f"the automaton {what}has {aut.num_edges()} edges, more than the limit of "
+                f"{MAX_AUTOMATON_EDGES}; simplify or split the specification"
+            )
         bdict = aut.get_dict()
         guards: dict[int, Guard] = {}
         sources, targets, edge_guards = [], [], []
@@ -425,7 +551,7 @@ def _from_spot(aut: Any, *, formula: str = "") -> BuchiAutomaton:
                     continue
                 key = e.cond.id()
                 if key not in guards:
-                    guards[key] = _guard_of_formula(spot.bdd_to_formula(e.cond, bdict))
+                    guards[key] = _guard_of_bdd(e.cond, bdict, too_large)
                 sources.append(s)
                 targets.append(e.dst)
                 edge_guards.append(guards[key])
@@ -443,16 +569,81 @@ def _from_spot(aut: Any, *, formula: str = "") -> BuchiAutomaton:
         )
 
 
-def translate(formula: str | Formula | RobustFormula) -> BuchiAutomaton:
-    """Büchi automaton with state-based acceptance of a formula, by Spot's translator.
+def _budget(budget: Any) -> TranslationBudget:
+    if budget is None:
+        return DEFAULT_BUDGET
+    if not isinstance(budget, TranslationBudget):
+        raise AutomatonError(
+            f"budget must be a TranslationBudget (or None for the default), not "
+            f"{type(budget).__name__}"
+        )
+    return budget
 
-    For synthesis pass the ε-robust formula φ^ε (:func:`ltlsyn.robust.robustify`):
-    a run of the product that satisfies it is what the paper's Problem "P:1" asks.
+
+def translate_bounded(
+    formula: str | Formula | RobustFormula, *, budget: TranslationBudget | None = None
+) -> Translation:
+    """Büchi automaton of a formula within a time and memory budget, and how it was made.
+
+    Formulas of at most :data:`INLINE_NODES` nodes are translated in process at
+    high effort; larger ones in a child process, at high effort for
+    ``budget.high_effort_seconds``, else at low effort for
+    ``budget.fallback_seconds`` (same language, maybe more states).  Results
+    are cached by formula text and budget.
 
     Parameters
     ----------
     formula : str, Formula or RobustFormula
         Formula text (checked by :func:`parse_ltl`), or a parsed or robust formula.
+    budget : TranslationBudget, optional
+        The default gives 2 s at high effort, then 30 s at low effort, 2 GiB each.
+
+    Returns
+    -------
+    Translation
+
+    Raises
+    ------
+    FormulaError
+        Bad formula text or type (see :func:`parse_ltl`).
+    FormulaTooLargeError
+        Neither translation finished within the budget, or the automaton exceeds
+        :data:`MAX_AUTOMATON_EDGES` edges or :data:`MAX_GUARD_CUBES` cubes in a guard.
+    AutomatonError
+        Spot failed to translate, or ``budget`` is not a :class:`TranslationBudget`.
+
+    Examples
+    --------
+    >>> fair = " & ".join(f"(GF p{i} -> GF q{i})" for i in range(4))
+    >>> done = translate_bounded(fair, budget=TranslationBudget(high_effort_seconds=0.5))
+    >>> done.effort.value, done.isolated, done.automaton.accepts_lasso([], [{"p0"}])
+    ('low', True, False)
+    """
+    text = _formula_text(formula)
+    done = _translate_text(text, _budget(budget))
+    return Translation(
+        automaton=_from_spot(done.aut, formula=text),
+        effort=done.effort,
+        isolated=done.isolated,
+        seconds=done.seconds,
+    )
+
+
+def translate(
+    formula: str | Formula | RobustFormula, *, budget: TranslationBudget | None = None
+) -> BuchiAutomaton:
+    """Büchi automaton with state-based acceptance of a formula, by Spot's translator.
+
+    For synthesis pass the ε-robust formula φ^ε (:func:`ltlsyn.robust.robustify`):
+    a run of the product that satisfies it is what the paper's Problem "P:1" asks.
+    The translation is bounded in time and memory (:func:`translate_bounded`).
+
+    Parameters
+    ----------
+    formula : str, Formula or RobustFormula
+        Formula text (checked by :func:`parse_ltl`), or a parsed or robust formula.
+    budget : TranslationBudget, optional
+        Time and memory for Spot (see :func:`translate_bounded`).
 
     Returns
     -------
@@ -463,7 +654,8 @@ def translate(formula: str | Formula | RobustFormula) -> BuchiAutomaton:
     Raises
     ------
     FormulaError
-        Bad formula text or type (see :func:`parse_ltl`).
+        Bad formula text or type (see :func:`parse_ltl`); ``FormulaTooLargeError``
+        when the translation does not fit the budget.
     AutomatonError
         Spot failed to translate.
 
@@ -475,8 +667,7 @@ def translate(formula: str | Formula | RobustFormula) -> BuchiAutomaton:
     >>> aut.accepts_lasso([{"r1"}], [{"r2"}])
     True
     """
-    text = _formula_text(formula)
-    return _from_spot(_translate_text(text), formula=text)
+    return translate_bounded(formula, budget=budget).automaton
 
 
 def _parse_hoa(text: Any) -> Any:
@@ -553,7 +744,7 @@ def _spot_automaton(obj: Any) -> Any:
     """Spot automaton of a BuchiAutomaton (from our data) or of a formula."""
     if isinstance(obj, BuchiAutomaton):
         return _to_spot(obj)
-    return _translate_text(_formula_text(obj))
+    return _translate_text(_formula_text(obj), DEFAULT_BUDGET).aut
 
 
 def _letter_bdd(letter: frozenset[str], atoms: Sequence[tuple[str, int]]) -> Any:
