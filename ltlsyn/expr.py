@@ -225,7 +225,10 @@ class _Parser:
         tok = self.tok
         if tok.kind == "num":
             self.take()
-            return Num(float(tok.text))
+            value = float(tok.text)
+            if not math.isfinite(value):
+                raise self.fail("number too large for a float (it would be inf)", tok)
+            return Num(value)
         if tok.text == "(":
             self.take()
             self.enter()
