@@ -29,7 +29,7 @@ from abstraction.dynamics import Affine, InputAffine, Unicycle, single_integrato
 from abstraction.exceptions import AbstractionError
 from abstraction.function_law import FunctionLaw
 from abstraction.regions import Ball, Polytope, box, chebyshev_radius, contract, expand
-from ltlsyn.exceptions import LtlsynError, ModelError
+from ltlsyn.exceptions import AtomNameCollisionError, LtlsynError, ModelError
 from ltlsyn.expr import compile_vector, derivative, variables
 from ltlsyn.formula import Formula, parse
 from ltlsyn.model import (
@@ -123,7 +123,11 @@ class Problem:
                     f"regions.{name}",
                     f"region has dimension {region.n}, the workspace {self.workspace.n}",
                 )
-        object.__setattr__(self, "robust", robustify(self.formula))
+        try:
+            robust = robustify(self.formula)
+        except AtomNameCollisionError as exc:
+            raise self.error("regions", str(exc)) from None
+        object.__setattr__(self, "robust", robust)
 
     def error(self, key: str, message: str) -> ModelError:
         """A :class:`ModelError` about ``key`` of this problem's model."""
