@@ -76,6 +76,7 @@ def product_to_dot(
     reachable_only: bool = True,
     max_states: int = DEFAULT_MAX_STATES,
     name: str = "product",
+    lasso_only: bool = False,
 ) -> str:
     """DOT text of the product, with a plan's lasso highlighted.
 
@@ -93,6 +94,9 @@ def product_to_dot(
         more states than this: such a drawing is unreadable.
     name : str
         Graph name.
+    lasso_only : bool
+        Draw only the states of the highlighted lasso and the edges among them
+        (a readable view of a product too large to draw whole).
 
     Returns
     -------
@@ -118,6 +122,13 @@ def product_to_dot(
         keep[:] = False
         for root in prod.initial.tolist():
             keep[breadth_first_order(prod.graph(), root, return_predecessors=False)] = True
+    if lasso_only:
+        if highlight is None:
+            raise ProductError("product_to_dot: lasso_only needs a highlight (a plan or lasso)")
+        p_edges, c_edges = _lasso_edges(prod, highlight)
+        keep[:] = False
+        keep[prod.sources[p_edges + c_edges]] = True
+        keep[prod.targets[p_edges + c_edges]] = True
     n_drawn = int(keep.sum())
     if n_drawn > max_states:
         raise ResourceLimitError(
@@ -155,7 +166,7 @@ def product_to_dot(
         if keep[s]:
             lines.append(f'  init{i} [shape=point, label=""];')
             lines.append(f"  init{i} -> s{s};")
-    for k in np.flatnonzero(keep[prod.sources]).tolist():
+    for k in np.flatnonzero(keep[prod.sources] & keep[prod.targets]).tolist():
         attrs = []
         if k in marks:
             colour = _CYCLE_COLOUR if any(m.startswith("c") for m in marks[k]) else _PREFIX_COLOUR
