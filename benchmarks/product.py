@@ -37,6 +37,7 @@ Targets (2-core machine): ``fast`` within 2× of ``spot``; ``optimal`` at least
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import statistics
@@ -129,67 +130,66 @@ def networkx_optimal(fts: FTS, aut: BuchiAutomaton, cell0: int, costs: np.ndarra
     return {"cost": best, "states": graph.number_of_nodes(), "edges": graph.number_of_edges()}
 
 
-def median_time(run, repeats: int) -> tuple[float, object]:
-    times, result = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = run()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
-
-
 def measure(n: int, text: str, repeats: int, with_networkx: bool) -> list[dict]:
     fts = benchmark_fts(n)
     aut = translate(text)
     base = {"N": n, "formula": text, "cells": fts.n_cells, "transitions": fts.n_transitions}
-    rows = []
-
-    def fast():
-        part = build_product(fts, aut, 0, stop_at_lasso=True)
-        return part, find_lasso(part, mode="fast")
-
-    seconds, (part, lasso) = median_time(fast, repeats)
-    rows.append({**base, "impl": "fast", "product_states": part.n_states,
-                 "product_edges": part.n_edges, "complete": part.complete, "seconds": seconds,
-                 "cost": lasso.cost if isinstance(lasso, Lasso) else None})
-
-    def optimal():
-        whole = build_product(fts, aut, 0)
-        return whole, find_lasso(whole, mode="optimal")
-
-    seconds, (whole, best) = median_time(optimal, repeats)
-    build_seconds, _ = median_time(lambda: build_product(fts, aut, 0), repeats)
-    optimal_cost = best.cost if isinstance(best, Lasso) else None
-    rows.append({**base, "impl": "optimal", "product_states": whole.n_states,
-                 "product_edges": whole.n_edges, "seconds": seconds,
-                 "build_seconds": build_seconds, "cost": optimal_cost})
-
     hoa_start = time.perf_counter()
     fts_hoa = fts_to_hoa(fts, 0, aut.atoms)
     hoa_seconds = time.perf_counter() - hoa_start
-    checks, totals = [], []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        checks.append(hoa_intersects(fts_hoa, aut.hoa))
-        totals.append(time.perf_counter() - start)
-    check_seconds = statistics.median(c.seconds for c in checks)
-    rows.append({**base, "impl": "spot", "product_states": whole.n_states,
-                 "product_edges": whole.n_edges, "seconds": check_seconds,
-                 "parse_seconds": statistics.median(totals) - check_seconds,
-                 "hoa_text_seconds": hoa_seconds, "nonempty": checks[0].nonempty, "cost": None})
-    if isinstance(lasso, Lasso) != checks[0].nonempty:
-        raise SystemExit(f"disagreement with Spot on N={n}, {text!r}")
 
+    def search(mode: str, **options):
+        prod = build_product(fts, aut, 0, **options)
+        return prod, find_lasso(prod, mode=mode)
+
+    runs = {
+        "fast": lambda: search("fast"),
+        "fast_early_stop": lambda: search("fast", stop_at_lasso=True),
+        "optimal": lambda: search("optimal"),
+        "build": lambda: (build_product(fts, aut, 0), None),
+        "spot": lambda: hoa_intersects(fts_hoa, aut.hoa),
+    }
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    parse: list[float] = []
+    results: dict[str, object] = {}
+    for _ in range(repeats):  # interleaved, so that load drifts hit every impl alike
+        for name, run in runs.items():
+            gc.collect()
+            start = time.perf_counter()
+            results[name] = run()
+            elapsed = time.perf_counter() - start
+            if name == "spot":
+                times[name].append(results[name].seconds)
+                parse.append(elapsed - results[name].seconds)
+            else:
+                times[name].append(elapsed)
+    seconds = {name: statistics.median(ts) for name, ts in times.items()}
+    whole, best = results["optimal"]
+    optimal_cost = best.cost if isinstance(best, Lasso) else None
+    rows = []
+    for name in ("fast", "fast_early_stop", "optimal"):
+        prod, lasso = results[name]
+        rows.append({**base, "impl": name, "product_states": prod.n_states,
+                     "product_edges": prod.n_edges, "complete": prod.complete,
+                     "seconds": seconds[name],
+                     "cost": lasso.cost if isinstance(lasso, Lasso) else None})
+    rows[-1]["build_seconds"] = seconds["build"]
+    nonempty = results["spot"].nonempty
+    rows.append({**base, "impl": "spot", "product_states": whole.n_states,
+                 "product_edges": whole.n_edges, "seconds": seconds["spot"],
+                 "parse_seconds": statistics.median(parse), "hoa_text_seconds": hoa_seconds,
+                 "nonempty": nonempty, "cost": None})
+    if (optimal_cost is not None) != nonempty:
+        raise SystemExit(f"disagreement with Spot on N={n}, {text!r}")
     if with_networkx:
-        costs = transition_costs(fts, "distance")
+        gc.collect()
         start = time.perf_counter()
-        baseline = networkx_optimal(fts, aut, 0, costs)
-        seconds = time.perf_counter() - start
-        rows.append({**base, "impl": "networkx", "product_states": baseline["states"],
-                     "product_edges": baseline["edges"], "seconds": seconds,
-                     "cost": baseline["cost"] if math.isfinite(baseline["cost"]) else None,
-                     "repeats": 1})
+        baseline = networkx_optimal(fts, aut, 0, transition_costs(fts, "distance"))
+        elapsed = time.perf_counter() - start
         theirs = baseline["cost"] if math.isfinite(baseline["cost"]) else None
+        rows.append({**base, "impl": "networkx", "product_states": baseline["states"],
+                     "product_edges": baseline["edges"], "seconds": elapsed, "cost": theirs,
+                     "repeats": 1})
         agree = (theirs is None) == (optimal_cost is None) and (
             theirs is None or math.isclose(theirs, optimal_cost, rel_tol=1e-9, abs_tol=1e-9)
         )
@@ -225,7 +225,7 @@ def summarize(rows: list[dict]) -> dict:
         ratios.append(entry)
     exponents = {
         impl: {text: exponent(rows, impl, text) for text in FORMULAS}
-        for impl in ("fast", "optimal", "spot", "networkx")
+        for impl in ("fast", "fast_early_stop", "optimal", "spot", "networkx")
     }
     fast_ok = all(r["fast_over_spot"] <= 2.0 for r in ratios)
     nx_ratios = [r["networkx_over_optimal"] for r in ratios if "networkx_over_optimal" in r]
@@ -244,14 +244,14 @@ def summarize(rows: list[dict]) -> dict:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--networkx-max-n", type=int, default=max(SIZES),
                         help="run the networkx baseline only up to this N (it is slow)")
     parser.add_argument("--quick", action="store_true", help=f"sizes {QUICK_SIZES}, 1 repeat")
     args = parser.parse_args(argv)
     sizes, repeats = (QUICK_SIZES, 1) if args.quick else (args.sizes, args.repeats)
     rows: list[dict] = []
-    header = (f"{'N':>4} {'formula':<24} {'impl':<9} {'states':>9} {'edges':>9} "
+    header = (f"{'N':>4} {'formula':<24} {'impl':<15} {'states':>9} {'edges':>9} "
               f"{'seconds':>9} {'cost':>8}  note")
     print(header)
     print("-" * len(header))
@@ -262,20 +262,20 @@ def main(argv: list[str] | None = None) -> None:
             by = {r["impl"]: r for r in new}
             for row in new:
                 note = ""
-                if row["impl"] == "fast":
+                if row["impl"].startswith("fast"):
                     note = f"{row['seconds'] / by['spot']['seconds']:.2f}x spot"
                 elif row["impl"] == "networkx":
                     note = f"{row['seconds'] / by['optimal']['seconds']:.1f}x optimal"
                 elif row["impl"] == "spot":
                     note = f"parse {row['parse_seconds']:.3f} s"
                 cost = "-" if row["cost"] is None else f"{row['cost']:.0f}"
-                print(f"{n:>4} {text:<24} {row['impl']:<9} {row['product_states']:>9} "
+                print(f"{n:>4} {text:<24} {row['impl']:<15} {row['product_states']:>9} "
                       f"{row['product_edges']:>9} {row['seconds']:>9.4f} {cost:>8}  {note}")
     summary = summarize(rows)
     print("\nexponent of time vs N² (least squares over the sizes run):")
     for impl, per in summary["exponent_vs_N2"].items():
         values = ", ".join(f"{t}: {'-' if v is None else f'{v:.2f}'}" for t, v in per.items())
-        print(f"  {impl:<9} {values}")
+        print(f"  {impl:<15} {values}")
     print("targets:", json.dumps(summary["targets"]))
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps({"rows": rows, "summary": summary}, indent=2) + "\n")

@@ -32,7 +32,6 @@ value to charge for staying instead.
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +40,7 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
 from abstraction.fts import FTS
 from ltlsyn.exceptions import ProductError
+from ltlsyn.plan import MODES, Unrealizable, UnrealizableReason
 from ltlsyn.product import Product
 
 __all__ = [
@@ -52,8 +52,6 @@ __all__ = [
     "MODES",
 ]
 
-#: The search modes of :func:`find_lasso`.
-MODES = ("fast", "optimal")
 _RELATIVE_TOLERANCE = 1e-9
 _NO_PREDECESSOR = -9999
 #: Below this many open candidates, exact cycles are cheaper than more layer bounds.
@@ -128,48 +126,10 @@ def transition_costs(
     return values
 
 
-class UnrealizableReason(enum.Enum):
-    """Why a product has no accepting lasso."""
-
-    NO_INITIAL_STATE = "no_initial_state"
-    NO_REACHABLE_ACCEPTING = "no_reachable_accepting_state"
-    ACCEPTING_NOT_ON_CYCLE = "accepting_states_on_no_cycle"
-
-
 _HINT = (
     "refine the partition (smaller cells certify more transitions) or lower ε "
     "(the contracted regions X^ε grow and the expanded ones X^-ε shrink)"
 )
-
-
-@dataclass(frozen=True, kw_only=True)
-class Unrealizable:
-    """No accepting lasso: the problem is unrealizable on this abstraction.
-
-    Parameters
-    ----------
-    reason : UnrealizableReason
-        No initial state (the automaton's first step rejects the initial cell's
-        label), no reachable accepting state, or reachable accepting states that
-        lie on no cycle.
-    message : str
-        What was found, with numbers.
-    hint : str
-        What to try.
-    """
-
-    reason: UnrealizableReason
-    message: str
-    hint: str
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.reason, UnrealizableReason):
-            raise ProductError(
-                f"Unrealizable.reason must be an UnrealizableReason, not {self.reason!r}"
-            )
-
-    def __str__(self) -> str:
-        return f"unrealizable on this abstraction: {self.message}; {self.hint}"
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -9,29 +9,73 @@ reads the label of the cell being entered, :mod:`ltlsyn.product`); the prefix is
 run once and the cycle forever (the paper's Problem "P:1" solved on the
 abstraction).  Plans are plain data: they go to and come back from JSON.
 
-:func:`plan` runs the whole discrete pipeline (product, lasso, plan) and
-returns an :class:`~ltlsyn.lasso.Unrealizable` result, not an exception, when
-there is no accepting lasso.
+When there is no accepting lasso, the search returns an :class:`Unrealizable`
+result (not an exception) that says why.  :func:`plan` runs the whole discrete
+pipeline: product, lasso, plan.
 """
 
 from __future__ import annotations
 
+import enum
 import json
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from abstraction.fts import FTS
 from ltlsyn.automaton import BuchiAutomaton
 from ltlsyn.exceptions import PlanError
-from ltlsyn.lasso import MODES, Lasso, Unrealizable, UnrealizableReason, find_lasso
-from ltlsyn.product import build_product
 
-__all__ = ["Step", "Plan", "plan", "plan_from_lasso", "Unrealizable", "UnrealizableReason"]
+if TYPE_CHECKING:
+    from ltlsyn.lasso import Lasso
 
+__all__ = [
+    "MODES", "Step", "Plan", "Unrealizable", "UnrealizableReason", "plan", "plan_from_lasso",
+]
+
+#: The search modes (:func:`ltlsyn.lasso.find_lasso`).
+MODES = ("fast", "optimal")
 _FORMAT = "ltlsyn-plan"
 _VERSION = 1
 _STEP_KEYS = ("cell", "next_cell", "transition", "aut_state", "next_aut_state", "cost")
+
+
+class UnrealizableReason(enum.Enum):
+    """Why a product has no accepting lasso."""
+
+    NO_INITIAL_STATE = "no_initial_state"
+    NO_REACHABLE_ACCEPTING = "no_reachable_accepting_state"
+    ACCEPTING_NOT_ON_CYCLE = "accepting_states_on_no_cycle"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Unrealizable:
+    """No accepting lasso: the problem is unrealizable on this abstraction.
+
+    Parameters
+    ----------
+    reason : UnrealizableReason
+        No initial state (the automaton's first step rejects the initial cell's
+        label), no reachable accepting state, or reachable accepting states that
+        lie on no cycle.
+    message : str
+        What was found, with numbers.
+    hint : str
+        What to try.
+    """
+
+    reason: UnrealizableReason
+    message: str
+    hint: str
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.reason, UnrealizableReason):
+            raise PlanError(
+                f"Unrealizable.reason must be an UnrealizableReason, not {self.reason!r}"
+            )
+
+    def __str__(self) -> str:
+        return f"unrealizable on this abstraction: {self.message}; {self.hint}"
 
 
 def _index(value: Any, name: str) -> int:
@@ -243,8 +287,13 @@ class Plan:
         edge read on ``label(start_cell)``; an accepting state must lie on the
         cycle.  Use it on a plan read from JSON before executing it.
         """
+        if self.start_cell >= fts.n_cells:
+            raise PlanError(
+                f"Plan.check: start cell {self.start_cell} is not a cell of the FTS "
+                f"(0..{fts.n_cells - 1})"
+            )
         starts = aut.successors(aut.initial, fts.labels[self.start_cell]).tolist()
-        if self.start_cell >= fts.n_cells or self.start_aut_state not in starts:
+        if self.start_aut_state not in starts:
             raise PlanError(
                 f"Plan.check: automaton state {self.start_aut_state} does not follow from the "
                 f"initial state on the label of cell {self.start_cell}"
@@ -289,6 +338,8 @@ def plan_from_lasso(lasso: Lasso) -> Plan:
     Examples
     --------
     >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.lasso import find_lasso
+    >>> from ltlsyn.product import build_product
     >>> fts = FTS.from_edges([{"a"}], [(0, 0)])
     >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
     ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos=frozenset({"a"})),)),))
@@ -338,9 +389,8 @@ def plan(
     cell0 : int
         The cell containing x0.
     mode : {"fast", "optimal"}
-        ``"fast"`` explores the product on the fly and stops once a lasso is in
-        sight; ``"optimal"`` builds the reachable product and finds a lasso of
-        minimum prefix + cycle cost (see :func:`ltlsyn.lasso.find_lasso`).
+        Any accepting lasso, or one of minimum prefix + cycle cost, in the
+        reachable product (see :func:`ltlsyn.lasso.find_lasso`).
     cost : {"distance", "steps"} or array_like, optional
         Cost per FTS transition (:func:`ltlsyn.lasso.transition_costs`).
 
@@ -357,8 +407,10 @@ def plan(
     >>> str(plan(fts, aut, 0).reason.value), plan(fts, aut, 1, mode="optimal").cost
     ('no_initial_state', 0.0)
     """
-    prod = build_product(fts, aut, cell0, stop_at_lasso=(mode == "fast"))
-    found = find_lasso(prod, mode=mode, cost=cost)
+    from ltlsyn.lasso import find_lasso  # the search imports this module's result types
+    from ltlsyn.product import build_product
+
+    found = find_lasso(build_product(fts, aut, cell0), mode=mode, cost=cost)
     if isinstance(found, Unrealizable):
         return found
     return plan_from_lasso(found)

@@ -19,9 +19,11 @@ Everything is stored as flat integer arrays (CSR over product states): no Python
 object per state.  Guards are evaluated once per distinct cell label
 (:meth:`ltlsyn.automaton.BuchiAutomaton.edge_mask` caches them), and the edges of
 all cells that share a label are generated together by vectorized gathers.
-:func:`build_product` builds the whole product, or only its part reachable from
-the initial states, breadth first and on the fly, optionally stopping as soon as
-the explored part holds an accepting lasso.
+:func:`build_product` builds the whole product, or (default) its part reachable
+from the initial states — one vectorized pass over the reachable cells and
+automaton states, then SciPy's breadth-first search — or explores it on the
+fly, level by level, stopping as soon as the explored part holds an accepting
+lasso (``stop_at_lasso``).
 """
 
 from __future__ import annotations
@@ -106,34 +108,32 @@ class Product:
     _cache: dict[str, Any] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name in (
-            "cells", "aut_states", "indptr", "targets", "transitions", "aut_edges",
-            "initial", "initial_aut_edges",
-        ):
+        arrays = ("cells", "aut_states", "indptr", "targets", "transitions", "aut_edges",
+                  "initial", "initial_aut_edges")
+        for name in arrays:
             object.__setattr__(self, name, _readonly(getattr(self, name)))
         n, m = self.cells.size, self.targets.size
-        problems = []
-        if self.aut_states.size != n or self.indptr.size != n + 1:
-            problems.append("cells, aut_states and indptr (n_states + 1) must match")
-        elif self.indptr[0] != 0 or self.indptr[-1] != m or np.any(np.diff(self.indptr) < 0):
-            problems.append("indptr must rise from 0 to the number of edges")
-        if self.transitions.size != m or self.aut_edges.size != m:
-            problems.append("targets, transitions and aut_edges must have one entry per edge")
-        if self.initial.size != self.initial_aut_edges.size:
-            problems.append("give one initial automaton edge per initial state")
-        for name, arr, bound in (
-            ("cells", self.cells, self.fts.n_cells),
-            ("aut_states", self.aut_states, self.aut.n_states),
-            ("targets", self.targets, n),
-            ("transitions", self.transitions, self.fts.n_transitions),
-            ("aut_edges", self.aut_edges, self.aut.n_edges),
-            ("initial", self.initial, n),
-            ("initial_aut_edges", self.initial_aut_edges, self.aut.n_edges),
-        ):
-            if arr.size and (arr.min() < 0 or arr.max() >= bound):
-                problems.append(f"{name} must lie in 0..{bound - 1}")
-        if not 0 <= int(self.cell0) < self.fts.n_cells:
-            problems.append(f"cell0 must lie in 0..{self.fts.n_cells - 1}")
+        ok = [
+            (self.aut_states.size == n and self.indptr.size == n + 1,
+             "cells, aut_states and indptr (n_states + 1) must match"),
+            (self.indptr.size == n + 1 and self.indptr[0] == 0 and self.indptr[-1] == m
+             and bool(np.all(np.diff(self.indptr) >= 0)),
+             "indptr must rise from 0 to the number of edges"),
+            (self.transitions.size == m == self.aut_edges.size,
+             "targets, transitions and aut_edges must have one entry per edge"),
+            (self.initial.size == self.initial_aut_edges.size,
+             "give one initial automaton edge per initial state"),
+            (0 <= int(self.cell0) < self.fts.n_cells,
+             f"cell0 must lie in 0..{self.fts.n_cells - 1}"),
+        ]
+        bounds = (self.fts.n_cells, self.aut.n_states, None, n, self.fts.n_transitions,
+                  self.aut.n_edges, n, self.aut.n_edges)
+        for name, bound in zip(arrays, bounds, strict=True):
+            arr = getattr(self, name)
+            if bound is not None and arr.size:
+                ok.append((0 <= arr.min() and arr.max() < bound,
+                           f"{name} must lie in 0..{bound - 1}"))
+        problems = [text for good, text in ok if not good]
         if problems:
             raise ProductError("Product: " + "; ".join(problems) + " (use build_product)")
         object.__setattr__(self, "cell0", int(self.cell0))
@@ -260,10 +260,11 @@ def _on_cycle(labels: np.ndarray, sources: np.ndarray, targets: np.ndarray) -> n
 
 def _ranges(starts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Concatenate ``range(starts[i], starts[i] + counts[i])``; also return each entry's ``i``."""
+    if counts.size and counts.min() == counts.max() == 1:  # e.g. a deterministic automaton
+        return np.arange(counts.size), starts
     owner = np.repeat(np.arange(counts.size), counts)
-    ends = np.cumsum(counts)
-    offsets = np.arange(owner.size) - np.repeat(ends - counts, counts)
-    return owner, np.repeat(starts, counts) + offsets
+    shift = np.repeat(starts - np.cumsum(counts) + counts, counts)
+    return owner, np.arange(owner.size) + shift
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -330,42 +331,34 @@ def _dense(
     fts: FTS, steps: _Steps, q0: int, cell0: int, *, cells: np.ndarray | None = None,
     states: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """All states ``(c, q)``, numbered ``c * n_q + q``; edges generated in CSR order.
+    """All states ``(c, q)``, numbered ``q * n_cells + c``; edges generated in CSR order.
 
     With ``cells`` / ``states`` (boolean mask over cells, array of automaton
     states) only the edges leaving those pairs are generated; the other states
-    keep no edges.
+    keep no edges.  Automaton-state-major numbering makes the (state, FTS
+    transition) pairs come out sorted by source state with no sort.
     """
     q_count, n = steps.n_q, fts.n_cells
     f_indptr, f_order = fts.csr
     cell_of_pos = np.repeat(np.arange(n), np.diff(f_indptr))
     pos = np.arange(f_order.size) if cells is None else np.flatnonzero(cells[cell_of_pos])
-    qs = np.arange(q_count) if states is None else states
-    # (transition position, automaton state) pairs, ordered by source state c * n_q + q
-    src_cell = cell_of_pos[pos]
-    block = np.searchsorted(src_cell, src_cell, side="left")
-    degree = np.searchsorted(src_cell, src_cell, side="right") - block
-    slot = (block * qs.size + np.arange(pos.size) - block)[:, None] + (
-        np.arange(qs.size)[None, :] * degree[:, None]
-    )
-    pair_pos = np.empty(slot.size, dtype=np.int64)
-    pair_q = np.empty(slot.size, dtype=np.int64)
-    pair_pos[slot.ravel()] = np.repeat(pos, qs.size)
-    pair_q[slot.ravel()] = np.tile(qs, pos.size)
+    qs = np.arange(q_count) if states is None else np.sort(states)
+    pair_pos = np.tile(pos, qs.size)
+    pair_q = np.repeat(qs, pos.size)
     trans = f_order[pair_pos]
     owner, nxt, edge = steps.moves(fts.targets[trans], pair_q)
-    sources = cell_of_pos[pair_pos[owner]] * q_count + pair_q[owner]
+    sources = pair_q[owner] * n + cell_of_pos[pair_pos[owner]]
     indptr = np.zeros(n * q_count + 1, dtype=np.int64)
     np.cumsum(np.bincount(sources, minlength=n * q_count), out=indptr[1:])
     _, init_next, init_edge = steps.moves(np.array([cell0]), np.array([q0]))
     return {
-        "cells": np.repeat(np.arange(n), q_count),
-        "aut_states": np.tile(np.arange(q_count), n),
+        "cells": np.tile(np.arange(n), q_count),
+        "aut_states": np.repeat(np.arange(q_count), n),
         "indptr": indptr,
-        "targets": fts.targets[trans[owner]] * q_count + nxt,
+        "targets": nxt * n + fts.targets[trans[owner]],
         "transitions": trans[owner],
         "aut_edges": edge,
-        "initial": cell0 * q_count + init_next,
+        "initial": init_next * n + cell0,
         "initial_aut_edges": init_edge,
         "complete": True,
     }
@@ -414,16 +407,16 @@ def _reachable_dense(fts: FTS, steps: _Steps, q0: int, cell0: int) -> dict[str, 
     }
 
 
-def _explore(
-    fts: FTS, aut: BuchiAutomaton, steps: _Steps, cell0: int, *, stop_at_lasso: bool,
-    parallel: bool,
+def _explore_until_lasso(
+    fts: FTS, aut: BuchiAutomaton, steps: _Steps, cell0: int, *, parallel: bool
 ) -> dict[str, Any]:
-    """Breadth-first, level by level, from the initial states; vectorized per level.
+    """Breadth-first, level by level from the initial states, vectorized per level.
 
-    States are numbered in discovery order, so the edges of each level come out
-    in CSR order.  With ``stop_at_lasso`` the explored part is checked for an
-    accepting state on a cycle whenever its edge count has doubled since the
-    last check (total work stays linear in the explored part).
+    States are numbered in discovery order, so each level's edges come out in
+    CSR order.  Whenever the edge count has doubled since the last check (so
+    the checks cost at most as much as the exploration), the explored part —
+    whose unexpanded states have no edges yet — is searched for an accepting
+    state on a cycle; exploration stops when one is found.
     """
     q_count = steps.n_q
     f_indptr, f_order = fts.csr
@@ -432,24 +425,16 @@ def _explore(
     index = np.full(fts.n_cells * q_count, -1, dtype=np.int64)
     frontier = cell0 * q_count + init_next
     index[frontier] = np.arange(frontier.size)
-    found = [frontier]
-    n_found = frontier.size
-    counts: list[np.ndarray] = []
-    targets: list[np.ndarray] = []
-    transitions: list[np.ndarray] = []
-    aut_edges: list[np.ndarray] = []
-    n_edges, checked_at, complete = 0, 0, True
-    seen_accepting = bool(accepting[init_next].any())
+    found, counts, targets, transitions, aut_edges = [frontier], [], [], [], []
+    n_found, n_edges, checked_at = frontier.size, 0, 0
+    seen_accepting, complete = bool(accepting[init_next].any()), True
     while frontier.size:
-        cells = frontier // q_count
-        start = f_indptr[cells]
-        owner, tpos = _ranges(start, f_indptr[cells + 1] - start)
+        start = f_indptr[frontier // q_count]
+        owner, tpos = _ranges(start, f_indptr[frontier // q_count + 1] - start)
         trans = f_order[tpos]
-        dest_cells = fts.targets[trans]
-        owner2, nxt, edge = steps.moves(dest_cells, frontier[owner] % q_count)
-        dense = dest_cells[owner2] * q_count + nxt
-        ids = index[dense]
-        fresh = np.unique(dense[ids < 0])
+        owner2, nxt, edge = steps.moves(fts.targets[trans], frontier[owner] % q_count)
+        dense = fts.targets[trans[owner2]] * q_count + nxt
+        fresh = np.unique(dense[index[dense] < 0])
         index[fresh] = np.arange(n_found, n_found + fresh.size)
         n_found += fresh.size
         counts.append(np.bincount(owner[owner2], minlength=frontier.size))
@@ -457,49 +442,34 @@ def _explore(
         transitions.append(trans[owner2])
         aut_edges.append(edge)
         found.append(fresh)
-        frontier = fresh
-        n_edges += dense.size
+        frontier, n_edges = fresh, n_edges + dense.size
         seen_accepting = seen_accepting or bool(accepting[fresh % q_count].any())
-        if stop_at_lasso and seen_accepting and frontier.size and n_edges >= 2 * checked_at:
+        if seen_accepting and frontier.size and n_edges >= 2 * checked_at:
             checked_at = n_edges
-            if _explored_has_lasso(counts, targets, found, n_found, accepting, q_count, parallel):
+            degree = np.concatenate(counts + [np.zeros(frontier.size, dtype=np.int64)])
+            indptr = np.concatenate([[0], np.cumsum(degree)])
+            succ = np.concatenate(targets)
+            graph = sp.csr_matrix((np.ones(succ.size), succ, indptr), shape=(n_found, n_found))
+            if parallel:
+                graph.sum_duplicates()
+            cyclic = _on_cycle(_scc_labels(graph), np.repeat(np.arange(n_found), degree), succ)
+            if (cyclic & accepting[np.concatenate(found) % q_count]).any():
                 complete = False
                 break
-    if not complete:
-        counts.append(np.zeros(frontier.size, dtype=np.int64))
     dense_ids = np.concatenate(found)
-    indptr = np.zeros(n_found + 1, dtype=np.int64)
-    np.cumsum(np.concatenate(counts) if counts else np.zeros(0, np.int64), out=indptr[1:])
+    degree = np.concatenate(counts + [np.zeros(n_found - sum(c.size for c in counts), np.int64)])
+    empty = np.zeros(0, dtype=np.int64)
     return {
         "cells": dense_ids // q_count,
         "aut_states": dense_ids % q_count,
-        "indptr": indptr,
-        "targets": np.concatenate(targets) if targets else np.zeros(0, np.int64),
-        "transitions": np.concatenate(transitions) if transitions else np.zeros(0, np.int64),
-        "aut_edges": np.concatenate(aut_edges) if aut_edges else np.zeros(0, np.int64),
+        "indptr": np.concatenate([[0], np.cumsum(degree)]),
+        "targets": np.concatenate(targets + [empty]),
+        "transitions": np.concatenate(transitions + [empty]),
+        "aut_edges": np.concatenate(aut_edges + [empty]),
         "initial": np.arange(init_next.size),
         "initial_aut_edges": init_edge,
         "complete": complete,
     }
-
-
-def _explored_has_lasso(
-    counts: list[np.ndarray], targets: list[np.ndarray], found: list[np.ndarray], n_found: int,
-    accepting: np.ndarray, q_count: int, parallel: bool,
-) -> bool:
-    """Whether the explored part (unexpanded states have no edges) has an accepting cycle."""
-    degree = np.zeros(n_found, dtype=np.int64)
-    expanded = np.concatenate(counts)
-    degree[: expanded.size] = expanded
-    indptr = np.zeros(n_found + 1, dtype=np.int64)
-    np.cumsum(degree, out=indptr[1:])
-    succ = np.concatenate(targets)
-    graph = sp.csr_matrix((np.ones(succ.size), succ, indptr), shape=(n_found, n_found))
-    if parallel:
-        graph.sum_duplicates()
-    sources = np.repeat(np.arange(n_found), degree)
-    states = np.concatenate(found) % q_count
-    return bool((_on_cycle(_scc_labels(graph), sources, succ) & accepting[states]).any())
 
 
 def build_product(
@@ -527,13 +497,15 @@ def build_product(
     cell0 : int
         The cell containing the initial state x0.
     reachable_only : bool
-        Build only the states reachable from the initial states, breadth first
-        and on the fly (default).  With False, every pair ``(c, q)`` is a state,
-        numbered ``c * aut.n_states + q``.
+        Keep only the states reachable from the initial states (default).  With
+        False, every pair ``(c, q)`` is a state, numbered ``q * fts.n_cells + c``.
     stop_at_lasso : bool
-        Stop exploring once the explored part holds an accepting state on a
-        cycle (needs ``reachable_only``).  The result then has
-        ``complete = False``: enough for a fast lasso, not for an optimal one.
+        Explore on the fly, breadth first, and stop once the explored part holds
+        an accepting state on a cycle (needs ``reachable_only``).  If it stops,
+        the result has ``complete = False``: enough for a fast lasso, not for an
+        optimal one.  Worth it when a lasso lies close to the start of a large
+        product; the level-by-level loop costs more than the one-pass build
+        when the lasso spans most of it.
 
     Returns
     -------
@@ -554,10 +526,10 @@ def build_product(
     >>> aut = BuchiAutomaton(atoms=("a",), n_states=2, initial=0, accepting=frozenset({1}),
     ...     sources=[0, 0, 1, 1], targets=[0, 1, 0, 1], guards=(other, see_a, other, see_a))
     >>> prod = build_product(fts, aut, 0)
-    >>> [(int(c), int(q)) for c, q in zip(prod.cells, prod.aut_states)]
+    >>> sorted((int(c), int(q)) for c, q in zip(prod.cells, prod.aut_states))
     [(0, 0), (1, 1), (2, 0)]
-    >>> prod.n_edges, prod.accepting.tolist()
-    (3, [False, True, False])
+    >>> prod.n_edges, [int(c) for c in prod.cells[prod.accepting]]
+    (3, [1])
     """
     if not isinstance(fts, FTS) or not isinstance(aut, BuchiAutomaton):
         raise ProductError(
@@ -579,7 +551,7 @@ def build_product(
     steps = _steps(fts, aut)
     parallel = _has_parallel_transitions(fts)
     if stop_at_lasso:
-        parts = _explore(fts, aut, steps, int(cell0), stop_at_lasso=True, parallel=parallel)
+        parts = _explore_until_lasso(fts, aut, steps, int(cell0), parallel=parallel)
     elif reachable_only:
         parts = _reachable_dense(fts, steps, aut.initial, int(cell0))
     else:

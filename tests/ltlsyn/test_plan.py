@@ -217,6 +217,8 @@ def test_check_rejects_a_plan_that_does_not_fit_the_problem():
                     "prefix": (dataclasses.replace(p.prefix[0], aut_state=7),) + p.prefix[1:]})
     with pytest.raises(PlanError, match="does not follow from the initial state"):
         start.check(fts, aut)
+    with pytest.raises(PlanError, match="start cell 0 is not a cell of the FTS"):
+        p.check(FTS(labels=(), sources=[], targets=[]), aut)
 
 
 def test_plan_runs_the_pipeline_in_both_modes():
