@@ -86,6 +86,7 @@ __all__ = [
     "Effort",
     "Translation",
     "parse_ltl",
+    "initially_false_atoms",
     "substitute_literals",
     "translate",
     "translate_bounded",
@@ -339,6 +340,42 @@ def parse_ltl(text: str) -> ParsedLtl:
         negative=frozenset(negative),
         n_nodes=n_nodes,
     )
+
+
+def _required_false(g: Any, kids: list[frozenset[str]]) -> frozenset[str]:
+    """Atoms an NNF subformula forces false at the instant it is evaluated."""
+    kind = g.kindstr()
+    if kind == "Not":
+        return frozenset({g[0].ap_name()})
+    if kind == "And":
+        return frozenset().union(*kids)
+    if kind == "Or" or kind in ("U", "W"):  # U, W: the left or the right side holds now
+        return frozenset.intersection(*kids)
+    if kind == "G":
+        return kids[0]
+    if kind in ("R", "M"):  # the right side holds now
+        return kids[1]
+    return frozenset()  # atoms, constants, F (may hold later)
+
+
+def initially_false_atoms(text: str) -> frozenset[str]:
+    """Atoms every word satisfying the formula has false in its FIRST letter (syntactically).
+
+    A sound under-approximation read off the negation normal form: ``!p`` forces
+    ``p`` false now, ``&`` unites, ``|``, ``U`` and ``W`` intersect their sides,
+    ``G`` keeps, ``R`` and ``M`` take their right side, ``F`` forces nothing.  An
+    initial state inside such a region violates the formula at time 0.
+
+    Examples
+    --------
+    >>> sorted(initially_false_atoms("F goal & G !wall & (!a U b)"))
+    ['wall']
+    >>> sorted(initially_false_atoms("F G !p & (GF q -> GF r)"))
+    []
+    """
+    f = _parse_spot(text, max_chars=None)
+    with _spot_errors(f"reading {text!r}", FormulaError):
+        return _fold(spot.negative_normal_form(f), _required_false)
 
 
 def substitute_literals(
