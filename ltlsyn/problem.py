@@ -43,6 +43,7 @@ from ltlsyn.model import (
     TriggerSpec,
 )
 from ltlsyn.robust import AtomKind, RobustFormula, robustify
+from ltlsyn.spot_adapter import initially_false_atoms
 
 __all__ = ["Problem", "problem_from_model", "region_from_spec", "dynamics_from_spec"]
 
@@ -196,8 +197,9 @@ class Problem:
         - every region meets the workspace;
         - every region that must be entered has Chebyshev radius above the margin;
         - the initial position lies in the workspace, not inside a region the
-          formula only avoids (an obstacle), and its tube point in the contracted
-          workspace (when the problem is synthesized).
+          formula forces false at time 0 (an obstacle of ``G !wall``; see
+          :func:`~ltlsyn.spot_adapter.initially_false_atoms`), and its tube point
+          in the contracted workspace (when the problem is synthesized).
         """
         ws = self.workspace
         for name, region in self.regions.items():
@@ -221,12 +223,12 @@ class Problem:
             raise self.error(
                 "initial.state", f"the initial position {pos.tolist()} lies outside the workspace"
             )
-        for name in sorted(self.formula.negative_atoms - self.formula.positive_atoms):
+        for name in sorted(initially_false_atoms(self.formula.nnf)):
             if _inside(self.regions[name], pos):
                 raise self.error(
                     "initial.state",
                     f"the initial position {pos.tolist()} lies inside {name}, which the formula "
-                    "only avoids; start elsewhere",
+                    f"must avoid from the start (it requires !{name} at time 0); start elsewhere",
                 )
         if self.feedback is None and not self.contracted_workspace().contains(
             self.tube_position(self.x0)
