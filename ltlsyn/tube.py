@@ -30,6 +30,7 @@ Lyapunov constants need.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -126,6 +127,14 @@ class LookaheadCoordinates:
             raise TriggerError(
                 f"LookaheadCoordinates.map: state has {x.shape[-1]} components; "
                 "the unicycle state is (x, y, θ)"
+            )
+        if x.ndim == 1:  # the event functions' hot path: one state
+            heading = float(x[2])
+            return np.array(
+                [
+                    x[0] + self.lookahead * math.cos(heading),
+                    x[1] + self.lookahead * math.sin(heading),
+                ]
             )
         heading = x[..., 2]
         return np.stack(

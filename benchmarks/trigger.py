@@ -1,0 +1,416 @@
+"""Trigger benchmark: events, tube error and simulation speed of the event-triggered loop.
+
+Run ``python -m benchmarks.trigger`` (options: ``--repeats``, ``--quick``).  It prints
+a table and writes ``benchmarks/results/trigger.json``: one row per (model, trigger)
+with ``model``, ``trigger``, ``constants``, ``events`` (the initial sample excluded),
+``trigger_events``, ``switch_events``, ``tube_error``, ``eps``, ``min_interval``,
+``seconds`` (CPU seconds, median of the repeats; ``wall_seconds`` beside it),
+``events_per_second``, and the periodic baseline
+measured in the same process: the largest period whose periodic run keeps the same
+tube error (:func:`ltlsyn.run.periodic_baseline`, bisection), its events and run time,
+``events_ratio_vs_periodic`` and ``seconds_ratio_vs_periodic``.
+
+Models.
+
+* ``example1``: the paper's Example 1 (ε = 0.05, x(0) = (0, 1) and horizon 15 from
+  ``models/paper_example1.toml``; dynamics and law from the catalogue,
+  ``paper_example1()``), the δ-trigger with the paper's unit constants and with
+  estimated constants, the state-difference and κ triggers.
+* ``example2``: an Example-2-like unicycle run on the scene of
+  ``models/paper_example2.toml`` (ε = 0.25, look-ahead 0.2, FTS certified by
+  ``abstraction.transitions.build_fts``).  The product/lasso planner is not used
+  here: the route is a hand-made plan on that FTS — shortest path (cell centres)
+  from the start avoiding ``r2_near`` and ``r3_near`` to an ``r1_in`` cell, then
+  avoiding ``r3_near`` to an ``r2_in`` cell, then its self-loop — which realizes
+  ``F r2 & (!r2 U r1) & G !r3`` on the abstraction.  Constants ``"auto"`` (the exit
+  laws have K = 0, so the finite-horizon gain per step is what applies).
+
+Profile.  One extra run per model with the dynamics, the laws and the trigger's
+event functions wrapped in timers, and ``solve_ivp`` timed, splits the run time
+into: scipy's integrator machinery (``solve_ivp`` minus the callbacks it makes),
+callbacks (dynamics, laws, event functions: the user's model and the trigger), and
+the engine (everything else: segment set-up, the re-check grid, bookkeeping).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import scipy
+
+import ltlsyn.engine as engine_module
+from abstraction.dynamics import paper_example1
+from abstraction.fts import FTS
+from abstraction.laws import paper_example1_law
+from abstraction.partition import partition
+from abstraction.transitions import build_fts
+from ltlsyn.lyapunov import estimate_constants
+from ltlsyn.model import load_model
+from ltlsyn.problem import problem_from_model
+from ltlsyn.run import periodic_baseline
+from ltlsyn.simulate import simulate, simulate_plan
+from ltlsyn.triggers import (
+    EventFunction,
+    PeriodicTrigger,
+    TriggerDesign,
+    delta_trigger,
+    kappa_trigger,
+    state_difference_trigger,
+)
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = Path(__file__).parent / "results" / "trigger.json"
+
+
+def _median_time(fn, repeats: int) -> tuple[float, float, Any]:
+    """Median CPU seconds (``time.process_time``), median wall seconds, last result.
+
+    CPU time is the headline figure: the machine is shared, and other processes
+    inflate wall-clock time without changing the work done.
+    """
+    cpu, wall, result = [], [], None
+    for _ in range(repeats):
+        start_cpu, start_wall = time.process_time(), time.perf_counter()
+        result = fn()
+        cpu.append(time.process_time() - start_cpu)
+        wall.append(time.perf_counter() - start_wall)
+    return statistics.median(cpu), statistics.median(wall), result
+
+
+# --------------------------------------------------------------------- models
+
+
+def example1():
+    # ε, x(0) and the horizon from the model file; the dynamics and the law from the
+    # catalogue (analytic callables: the model file's expressions evaluate slower, which
+    # would measure the expression evaluator rather than the trigger engine)
+    problem = problem_from_model(load_model(ROOT / "models" / "paper_example1.toml"))
+    dyn, law, x0 = paper_example1(), paper_example1_law(), np.asarray(problem.x0, float)
+    eps, horizon = float(problem.eps), float(problem.simulation.horizon)
+    estimated = estimate_constants(dyn, law, x0, horizon=horizon)
+    box = {"lo": [-2.0, -2.0], "hi": [2.0, 2.0]}
+    triggers = {
+        ("delta", "unit"): delta_trigger(eps, constants="unit"),
+        ("delta", "estimate"): delta_trigger(eps, constants=estimated),
+        ("state_difference", "unit"): state_difference_trigger(
+            dyn, law, eps, constants="unit", **box
+        ),
+        ("kappa", "unit"): kappa_trigger(dyn, law, eps, constants="unit", **box),
+    }
+
+    def run_with(trigger, dyn=dyn, law=law):
+        return simulate(dyn, law, x0, trigger=trigger, horizon=horizon)
+
+    return {"eps": eps, "triggers": triggers, "run": run_with, "dyn": dyn, "law": law}
+
+
+@dataclass(frozen=True)
+class _Step:
+    cell: int
+    next_cell: int
+    transition: int
+
+
+@dataclass(frozen=True)
+class _Route:
+    """A hand-made plan (prefix + self-loop cycle) with the Plan protocol's unroll."""
+
+    prefix: tuple[_Step, ...]
+    cycle: tuple[_Step, ...]
+
+    def unroll(self, k: int) -> list[_Step]:
+        return list(self.prefix) + list(self.cycle) * k
+
+
+def _route(fts: FTS, start: int) -> _Route:
+    labels, centres = fts.labels, fts.partition.centres
+
+    def graph(allowed):
+        g = nx.DiGraph()
+        for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True):
+            if s != t and allowed(s) and allowed(t):
+                g.add_edge(s, t, weight=float(np.linalg.norm(centres[s] - centres[t])))
+        return g
+
+    def leg(g, source, goal_label):
+        dist, paths = nx.single_source_dijkstra(g, source)
+        goals = [c for c in dist if goal_label in labels[c]]
+        return paths[min(goals, key=dist.__getitem__)]
+
+    first = leg(graph(lambda c: not ({"r2_near", "r3_near"} & labels[c])), start, "r1_in")
+    second = leg(graph(lambda c: "r3_near" not in labels[c]), first[-1], "r2_in")
+    path = first + second[1:]
+    steps = tuple(_Step(a, b, fts.transition(a, b)) for a, b in zip(path, path[1:], strict=False))
+    last = path[-1]
+    return _Route(prefix=steps, cycle=(_Step(last, last, fts.transition(last, last)),))
+
+
+def example2():
+    problem = problem_from_model(load_model(ROOT / "models" / "paper_example2.toml"))
+    start = time.process_time()
+    part = partition(
+        problem.contracted_workspace(),
+        problem.robust_regions(),
+        max_cell_size=problem.abstraction.max_cell_size,
+    )
+    fts = build_fts(part, problem.dyn)
+    abstraction_seconds = time.process_time() - start
+    x0 = np.asarray(problem.x0, float)
+    route = _route(fts, int(part.locate(problem.tube_position(x0))))
+    eps = float(problem.eps)
+    lo = np.append(problem.workspace.bbox[:, 0], -4 * np.pi)
+    hi = np.append(problem.workspace.bbox[:, 1], 4 * np.pi)
+    triggers = {
+        (kind, "auto"): TriggerDesign(kind=kind, eps=eps, constants="auto", lo=lo, hi=hi)
+        for kind in ("delta", "state_difference", "kappa")
+    }
+
+    def run_with(trigger, dyn=problem.dyn, fts=fts):
+        return simulate_plan(dyn, fts, route, x0, trigger=trigger, laps=1)
+
+    return {
+        "eps": eps,
+        "triggers": triggers,
+        "run": run_with,
+        "dyn": problem.dyn,
+        "fts": fts,
+        "meta": {
+            "cells": part.n_cells,
+            "transitions": fts.n_transitions,
+            "abstraction_seconds": abstraction_seconds,
+            "plan_steps": len(route.prefix) + 1,
+            "plan_source": "hand-made route on the certified FTS (see module docstring)",
+        },
+    }
+
+
+# -------------------------------------------------------------------- profile
+
+
+class _Clock:
+    """Accumulates time spent in callbacks, split by whether solve_ivp is running."""
+
+    def __init__(self) -> None:
+        self.inside = 0.0
+        self.outside = 0.0
+        self.ivp = 0.0
+        self.depth = 0
+        self.in_ivp = False
+
+    def timed(self, fn):
+        def wrapper(*args, **kwargs):
+            if self.depth:
+                return fn(*args, **kwargs)
+            self.depth += 1
+            start = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent = time.process_time() - start
+                self.depth -= 1
+                if self.in_ivp:
+                    self.inside += spent
+                else:
+                    self.outside += spent
+
+        return wrapper
+
+
+class _TimedDynamics:
+    _METHODS = ("f0", "f", "rhs", "jacobian_f0", "jacobian_f", "lipschitz")
+
+    def __init__(self, dyn, clock):
+        self._dyn, self._clock = dyn, clock
+
+    def __getattr__(self, name):
+        value = getattr(self._dyn, name)
+        return self._clock.timed(value) if name in self._METHODS else value
+
+
+class _TimedLaw:
+    def __init__(self, law, clock):
+        self._law, self._clock = law, clock
+        self._call = clock.timed(law.__call__)
+
+    def __call__(self, x):
+        return self._call(x)
+
+    def __getattr__(self, name):
+        value = getattr(self._law, name)
+        return self._clock.timed(value) if name == "jacobian" else value
+
+
+class _TimedTrigger:
+    def __init__(self, trigger, clock):
+        self._trigger, self._clock = trigger, clock
+
+    def event_function(self, *args, **kwargs):
+        g = self._trigger.event_function(*args, **kwargs)
+        return EventFunction(self._clock.timed(g.scalar), self._clock.timed(g.batch))
+
+    def __getattr__(self, name):
+        return getattr(self._trigger, name)
+
+
+def profile(model, key) -> dict[str, float]:
+    clock = _Clock()
+    original = engine_module.solve_ivp
+
+    def timed_ivp(*args, **kwargs):
+        clock.in_ivp = True
+        start = time.process_time()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            clock.ivp += time.process_time() - start
+            clock.in_ivp = False
+
+    dyn = _TimedDynamics(model["dyn"], clock)
+    trigger = model["triggers"][key]
+    if isinstance(trigger, TriggerDesign):
+
+        class _TimedDesign(TriggerDesign):
+            def for_law(self, *args, **kwargs):
+                return _TimedTrigger(super().for_law(*args, **kwargs), clock)
+
+        timed_trigger = _TimedDesign(**{f.name: getattr(trigger, f.name) for f in fields(trigger)})
+    else:
+        timed_trigger = _TimedTrigger(trigger, clock)
+    engine_module.solve_ivp = timed_ivp
+    try:
+        start = time.process_time()
+        if "fts" in model:
+            fts = model["fts"]
+            timed_fts = FTS(
+                labels=fts.labels,
+                sources=fts.sources,
+                targets=fts.targets,
+                laws=tuple(_TimedLaw(law, clock) for law in fts.laws),
+                time_bounds=fts.time_bounds,
+                centres=fts.centres,
+                partition=fts.partition,
+            )
+            run = model["run"](timed_trigger, dyn=dyn, fts=timed_fts)
+        else:
+            run = model["run"](timed_trigger, dyn=dyn, law=_TimedLaw(model["law"], clock))
+        total = time.process_time() - start
+    finally:
+        engine_module.solve_ivp = original
+    integrator = clock.ivp - clock.inside
+    callbacks = clock.inside + clock.outside
+    engine = total - clock.ivp - clock.outside
+    return {
+        "seconds": total,
+        "events": run.n_events,
+        "integrator_share": integrator / total,
+        "callback_share": callbacks / total,
+        "engine_share": engine / total,
+        "note": "timers add overhead; shares are of the instrumented run",
+    }
+
+
+# ----------------------------------------------------------------------- main
+
+
+def bench(name, model, repeats):
+    rows = []
+    for (kind, constants), trigger in model["triggers"].items():
+        seconds, wall, run = _median_time(lambda t=trigger: model["run"](t), repeats)
+        base = periodic_baseline(run, model["run"], rel_tol=2e-2)
+        periodic_seconds, _, periodic_run = _median_time(
+            lambda p=base.period: model["run"](PeriodicTrigger(period=p, eps=model["eps"])),
+            repeats,
+        )
+        rows.append(
+            {
+                "model": name,
+                "trigger": kind,
+                "constants": constants,
+                "events": run.n_events,
+                "trigger_events": run.sample_kinds.count("trigger"),
+                "switch_events": run.sample_kinds.count("switch"),
+                "tube_error": run.tube_error,
+                "eps": model["eps"],
+                "tube_coordinates": run.tube_coordinates,
+                "min_interval": run.min_interval,
+                "mean_interval": run.mean_interval,
+                "duration": run.duration,
+                "seconds": seconds,
+                "wall_seconds": wall,
+                "events_per_second": run.n_events / seconds,
+                "periodic_period": base.period,
+                "periodic_events": periodic_run.n_events,
+                "periodic_tube_error": periodic_run.tube_error,
+                "periodic_seconds": periodic_seconds,
+                "events_ratio_vs_periodic": run.n_events / max(periodic_run.n_events, 1),
+                "seconds_ratio_vs_periodic": seconds / periodic_seconds,
+            }
+        )
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3, help="timed repeats (median)")
+    parser.add_argument("--quick", action="store_true", help="Example 1 only, 1 repeat")
+    args = parser.parse_args(argv)
+    repeats = 1 if args.quick else args.repeats
+    models = {"example1": example1()}
+    if not args.quick:
+        models["example2"] = example2()
+    rows, profiles = [], {}
+    for name, model in models.items():
+        rows += bench(name, model, repeats)
+        profiles[name] = profile(model, ("delta", "unit" if name == "example1" else "auto"))
+    header = (
+        f"{'model':9} {'trigger':17} {'const':8} {'events':>6} {'tube':>8} {'eps':>5} "
+        f"{'min gap':>8} {'sec':>7} {'ev/s':>7} {'periodic':>8} {'ev ratio':>8} {'t ratio':>7}"
+    )
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(
+            f"{r['model']:9} {r['trigger']:17} {r['constants']:8} {r['events']:6d} "
+            f"{r['tube_error']:8.4f} {r['eps']:5.2f} {r['min_interval']:8.4f} "
+            f"{r['seconds']:7.3f} {r['events_per_second']:7.0f} {r['periodic_events']:8d} "
+            f"{r['events_ratio_vs_periodic']:8.3f} {r['seconds_ratio_vs_periodic']:7.2f}"
+        )
+    print()
+    for name, p in profiles.items():
+        print(
+            f"profile {name} (delta): {p['seconds']:.3f} s for {p['events']} events — "
+            f"integrator {p['integrator_share']:.0%}, callbacks (model, laws, trigger) "
+            f"{p['callback_share']:.0%}, engine {p['engine_share']:.0%}"
+        )
+    if "example2" in models:
+        meta = models["example2"]["meta"]
+        print(
+            f"example2 abstraction: {meta['cells']} cells, {meta['transitions']} transitions "
+            f"in {meta['abstraction_seconds']:.2f} s; plan of {meta['plan_steps']} steps "
+            f"({meta['plan_source']})"
+        )
+    out = {
+        "rows": rows,
+        "profiles": profiles,
+        "example2": models.get("example2", {}).get("meta"),
+        "repeats": repeats,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+    }
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(out, indent=2) + "\n")
+    print(f"wrote {RESULTS.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
