@@ -16,12 +16,18 @@ Spot does the parsing (:func:`ltlsyn.spot_adapter.parse_ltl`); the size limit is
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from types import MappingProxyType
 
-from ltlsyn.exceptions import FormulaError, FormulaTypeError, UnknownAtomError
+from ltlsyn.exceptions import (
+    FormulaError,
+    FormulaTypeError,
+    UnknownAtomError,
+    UnsupportedOperatorError,
+)
 from ltlsyn.spot_adapter import MAX_FORMULA_CHARS, MAX_FORMULA_NODES, parse_ltl
 
 __all__ = ["MAX_FORMULA_CHARS", "MAX_FORMULA_NODES", "Polarity", "Formula", "parse"]
@@ -155,6 +161,31 @@ def _unknown_atoms_message(unknown: list[str], regions: frozenset[str], text: st
     )
 
 
+_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _check_case_split(text: str, regions: frozenset[str] | None, atoms: frozenset[str]) -> None:
+    """Name a word that differs only in case from a region and that Spot did not read as it.
+
+    Spot reads an upper-case ``F``, ``G`` or ``X`` that starts a word as an
+    operator: ``Goal`` is ``G oal`` and ``Xray`` is ``X ray``.  Called only once
+    the formula is already wrong (an unknown atom, ``X``), so valid formulas
+    such as ``GFa`` are never affected.
+    """
+    if not regions:
+        return
+    lower = {r.lower(): r for r in sorted(regions)}
+    for word in dict.fromkeys(_WORD.findall(text)):
+        region = lower.get(word.lower())
+        if region is None or word in regions or word in atoms:
+            continue
+        raise UnknownAtomError(
+            f"{word!r} in formula {text!r} differs only in case from region {region!r}: "
+            f"region names are case-sensitive, and Spot reads {word!r} as "
+            f"'{word[0]} {word[1:]}' ({word[0]} is an operator); write {region!r}"
+        )
+
+
 def parse(text: str, *, regions: Iterable[str] | None = None) -> Formula:
     """Parse an LTL formula over region names and put it in negation normal form.
 
@@ -194,10 +225,15 @@ def parse(text: str, *, regions: Iterable[str] | None = None) -> Formula:
     {'r1': 'positive', 'r2': 'both', 'r3': 'negative'}
     """
     known = _region_names(regions)
-    parsed = parse_ltl(text)
+    try:
+        parsed = parse_ltl(text)
+    except UnsupportedOperatorError:
+        _check_case_split(text, known, frozenset())
+        raise
     if known is not None:
         unknown = sorted(parsed.atoms - known)
         if unknown:
+            _check_case_split(text, known, parsed.atoms)
             raise UnknownAtomError(_unknown_atoms_message(unknown, known, text))
     polarity = {
         atom: (
