@@ -11,8 +11,9 @@ the child is killed on every way out.  The child's address space is capped at
 its size at the fork plus ``memory_bytes``, so a runaway computation fails in
 the child instead of exhausting the machine.
 
-The child hands back bytes through a pipe (never pickled objects); it ends
-with ``os._exit``, so it flushes no buffer and runs no handler of the parent's.
+The child hands back bytes through a pipe (never pickled objects), writes
+nothing to stdout or stderr, and ends with ``os._exit``, so it flushes no
+buffer of the parent's and runs none of its exit handlers.
 Where ``os.fork`` does not exist (Windows), :func:`can_isolate` is false and
 callers run the computation in process.
 """
@@ -98,6 +99,18 @@ def _cap_address_space(extra_bytes: int) -> None:
         pass  # no /proc or no rlimits: run without the cap
 
 
+def _silence() -> None:
+    """In the child: send stdout and stderr to the null device.
+
+    The answer goes through the pipe; a dying C++ library ("terminate called
+    after throwing std::bad_alloc") must not add lines to the caller's stderr.
+    """
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    os.close(null)
+
+
 def _write_all(fd: int, data: bytes) -> None:
     view = memoryview(data)
     while view:
@@ -107,6 +120,7 @@ def _write_all(fd: int, data: bytes) -> None:
 def _child(work: Callable[[], bytes], write_fd: int, memory_bytes: int | None) -> None:
     """The child's whole life: compute, write the answer, leave without cleanup."""
     try:
+        _silence()
         if memory_bytes is not None:
             _cap_address_space(memory_bytes)
         try:

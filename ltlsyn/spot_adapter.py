@@ -500,7 +500,7 @@ def _translate_isolated(f: Any, text: str, budget: TranslationBudget) -> _Transl
     raise FormulaTooLargeError(
         f"Spot could not translate the formula '{_shown(text)}' within its budget "
         f"({budget.high_effort_seconds:g} s at high effort, then {budget.fallback_seconds:g} s "
-        f"at low effort, {budget.memory_bytes / 2**30:g} GiB each; it ran out of {ran_out}): "
+        f"at low effort, {budget.memory_bytes / 2**20:g} MiB each; it ran out of {ran_out}): "
         "its automaton is too large, and each conjunct such as 'GF a -> GF b' or 'F a' can "
         "double it. Simplify or split the specification, or pass translate() a larger "
         "TranslationBudget"
