@@ -143,6 +143,9 @@ def trigger_design(problem: Problem) -> TriggerDesign:
     elif constants == "estimated":
         constants = "estimate"
     lo, hi = problem.workspace.bbox.T
+    extra = problem.dyn.n - lo.size  # the unicycle's heading: its Lipschitz bounds are 2π-periodic
+    lo = np.r_[lo, np.full(extra, -np.pi)]
+    hi = np.r_[hi, np.full(extra, np.pi)]
     return TriggerDesign(
         kind=spec.kind,
         eps=float(problem.eps),
