@@ -20,6 +20,7 @@ callers run the computation in process.
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import select
 import signal
@@ -106,6 +107,7 @@ def _silence() -> None:
     The answer goes through the pipe; a dying C++ library ("terminate called
     after throwing std::bad_alloc") must not add lines to the caller's stderr.
     """
+    faulthandler.disable()  # it writes to a file descriptor of its own (pytest enables it)
     null = os.open(os.devnull, os.O_WRONLY)
     os.dup2(null, 1)
     os.dup2(null, 2)
