@@ -16,14 +16,12 @@ Models.
   ``models/paper_example1.toml``; dynamics and law from the catalogue,
   ``paper_example1()``), the δ-trigger with the paper's unit constants and with
   estimated constants, the state-difference and κ triggers.
-* ``example2``: an Example-2-like unicycle run on the scene of
-  ``models/paper_example2.toml`` (ε = 0.25, look-ahead 0.2, FTS certified by
-  ``abstraction.transitions.build_fts``).  The product/lasso planner is not used
-  here: the route is a hand-made plan on that FTS — shortest path (cell centres)
-  from the start avoiding ``r2_near`` and ``r3_near`` to an ``r1_in`` cell, then
-  avoiding ``r3_near`` to an ``r2_in`` cell, then its self-loop — which realizes
-  ``F r2 & (!r2 U r1) & G !r3`` on the abstraction.  Constants ``"auto"`` (the exit
-  laws have K = 0, so the finite-horizon gain per step is what applies).
+* ``example2``: the paper's Example 2 as ``models/paper_example2.toml`` poses it
+  (unicycle, ``F r2 & (!r2 U r1) & G !r3``, ε = 0.25, look-ahead 0.2): the pipeline's
+  abstraction (``ltlsyn.pipeline.abstract``), automaton and plan
+  (``ltlsyn.planning.plan_problem``), executed for the model's laps.  Constants
+  ``"auto"``: the certified exit laws have K = 0, so the finite-horizon gain per
+  step is what applies.
 
 Profile.  One extra run per model with the dynamics, the laws and the trigger's
 event functions wrapped in timers, and ``solve_ivp`` timed, splits the run time
@@ -39,11 +37,10 @@ import json
 import platform
 import statistics
 import time
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-import networkx as nx
 import numpy as np
 import scipy
 
@@ -51,10 +48,10 @@ import ltlsyn.engine as engine_module
 from abstraction.dynamics import paper_example1
 from abstraction.fts import FTS
 from abstraction.laws import paper_example1_law
-from abstraction.partition import partition
-from abstraction.transitions import build_fts
+from ltlsyn import pipeline
 from ltlsyn.lyapunov import estimate_constants
 from ltlsyn.model import load_model
+from ltlsyn.planning import plan_problem
 from ltlsyn.problem import problem_from_model
 from ltlsyn.run import periodic_baseline
 from ltlsyn.simulate import simulate, simulate_plan
@@ -113,59 +110,18 @@ def example1():
     return {"eps": eps, "triggers": triggers, "run": run_with, "dyn": dyn, "law": law}
 
 
-@dataclass(frozen=True)
-class _Step:
-    cell: int
-    next_cell: int
-    transition: int
-
-
-@dataclass(frozen=True)
-class _Route:
-    """A hand-made plan (prefix + self-loop cycle) with the Plan protocol's unroll."""
-
-    prefix: tuple[_Step, ...]
-    cycle: tuple[_Step, ...]
-
-    def unroll(self, k: int) -> list[_Step]:
-        return list(self.prefix) + list(self.cycle) * k
-
-
-def _route(fts: FTS, start: int) -> _Route:
-    labels, centres = fts.labels, fts.partition.centres
-
-    def graph(allowed):
-        g = nx.DiGraph()
-        for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True):
-            if s != t and allowed(s) and allowed(t):
-                g.add_edge(s, t, weight=float(np.linalg.norm(centres[s] - centres[t])))
-        return g
-
-    def leg(g, source, goal_label):
-        dist, paths = nx.single_source_dijkstra(g, source)
-        goals = [c for c in dist if goal_label in labels[c]]
-        return paths[min(goals, key=dist.__getitem__)]
-
-    first = leg(graph(lambda c: not ({"r2_near", "r3_near"} & labels[c])), start, "r1_in")
-    second = leg(graph(lambda c: "r3_near" not in labels[c]), first[-1], "r2_in")
-    path = first + second[1:]
-    steps = tuple(_Step(a, b, fts.transition(a, b)) for a, b in zip(path, path[1:], strict=False))
-    last = path[-1]
-    return _Route(prefix=steps, cycle=(_Step(last, last, fts.transition(last, last)),))
-
-
 def example2():
     problem = problem_from_model(load_model(ROOT / "models" / "paper_example2.toml"))
     start = time.process_time()
-    part = partition(
-        problem.contracted_workspace(),
-        problem.robust_regions(),
-        max_cell_size=problem.abstraction.max_cell_size,
-    )
-    fts = build_fts(part, problem.dyn)
+    abstraction = pipeline.abstract(problem)
     abstraction_seconds = time.process_time() - start
+    start = time.process_time()
+    planning = plan_problem(problem, abstraction.fts, pipeline.automaton(problem))
+    planning_seconds = time.process_time() - start
+    if planning.plan is None:
+        raise SystemExit(f"example2 is unrealizable here: {planning.unrealizable}")
+    plan, fts, laps = planning.plan, abstraction.fts, problem.simulation.laps
     x0 = np.asarray(problem.x0, float)
-    route = _route(fts, int(part.locate(problem.tube_position(x0))))
     eps = float(problem.eps)
     lo = np.append(problem.workspace.bbox[:, 0], -4 * np.pi)
     hi = np.append(problem.workspace.bbox[:, 1], 4 * np.pi)
@@ -175,7 +131,7 @@ def example2():
     }
 
     def run_with(trigger, dyn=problem.dyn, fts=fts):
-        return simulate_plan(dyn, fts, route, x0, trigger=trigger, laps=1)
+        return simulate_plan(dyn, fts, plan, x0, trigger=trigger, laps=laps)
 
     return {
         "eps": eps,
@@ -184,11 +140,13 @@ def example2():
         "dyn": problem.dyn,
         "fts": fts,
         "meta": {
-            "cells": part.n_cells,
+            "cells": abstraction.partition.n_cells,
             "transitions": fts.n_transitions,
             "abstraction_seconds": abstraction_seconds,
-            "plan_steps": len(route.prefix) + 1,
-            "plan_source": "hand-made route on the certified FTS (see module docstring)",
+            "planning_seconds": planning_seconds,
+            "plan_steps": len(plan.unroll(laps)),
+            "laps": laps,
+            "plan_source": f"ltlsyn planner ({planning.mode} lasso on the product)",
         },
     }
 
@@ -395,8 +353,8 @@ def main(argv: list[str] | None = None) -> None:
         meta = models["example2"]["meta"]
         print(
             f"example2 abstraction: {meta['cells']} cells, {meta['transitions']} transitions "
-            f"in {meta['abstraction_seconds']:.2f} s; plan of {meta['plan_steps']} steps "
-            f"({meta['plan_source']})"
+            f"in {meta['abstraction_seconds']:.2f} s; plan in {meta['planning_seconds']:.2f} s, "
+            f"{meta['plan_steps']} steps ({meta['plan_source']})"
         )
     out = {
         "rows": rows,
