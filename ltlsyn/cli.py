@@ -81,7 +81,6 @@ def add_automaton_command(subparsers: argparse._SubParsersAction) -> None:
     output = cmd.add_mutually_exclusive_group()
     output.add_argument("--hoa", action="store_true", help="print the automaton in HOA format")
     output.add_argument("--dot", action="store_true", help="print the automaton in DOT format")
-    _add_debug_flag(cmd)
     cmd.set_defaults(run=run_automaton)
 
 
@@ -181,6 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for add_command in COMMANDS:
         add_command(subparsers)
+    for command in subparsers.choices.values():  # 'ltlsyn CMD ... --debug' works too
+        _add_debug_flag(command)
     return parser
 
 
