@@ -18,8 +18,14 @@ product, Section "Propositional Temporal Logic").  Two searches, both exact:
     candidates ``s`` (reachable, accepting, on a cycle) are taken in order of
     ``D(s) + LB(s)`` for a lower bound ``LB(s) ≤ C(s)``; ``C(s)`` is computed
     by a Dijkstra from ``s`` cut off at the best total so far, and the search
-    stops when the next candidate's bound cannot beat it.  The result equals the
-    exact minimum up to floating-point rounding (relative ``1e-9``).
+    stops when the next candidate's bound cannot beat it.  ``LB`` is the
+    cheapest way out of ``s`` and back, raised, when many candidates remain, by
+    *layer bounds*: the automaton states every cycle through ``s`` must visit,
+    whose distances to and from ``s`` two multi-source Dijkstras give for all
+    candidates at once (:class:`_LayerBounds`).  A per-candidate Dijkstra, as in
+    the textbook method, is then needed for a handful of candidates only.  The
+    result equals the exact minimum up to floating-point rounding (relative
+    ``1e-9``).
 
 Costs are per FTS transition (:func:`transition_costs`): by default the
 Euclidean distance between cell centres, or 1 per step.  A self-loop has
@@ -201,10 +207,10 @@ class Lasso:
         return self.prefix_cost + self.cycle_cost
 
 
-def _walk_back(predecessors: np.ndarray, target: int, source: int | None = None) -> list[int]:
-    """States from a root of a predecessor tree (or ``source``) down to ``target``."""
+def _walk_back(predecessors: np.ndarray, target: int) -> list[int]:
+    """States from the root of a predecessor tree (SciPy's) down to ``target``."""
     path = [int(target)]
-    while predecessors[path[-1]] != _NO_PREDECESSOR and path[-1] != source:
+    while predecessors[path[-1]] != _NO_PREDECESSOR:
         path.append(int(predecessors[path[-1]]))
     return path[::-1]
 
