@@ -12,7 +12,7 @@ buchi.hoa       the Büchi automaton of φ^ε, HOA format
 fts.dot         the FTS (plan cells highlighted), for a synthesized problem
 product.dot     the reachable product with the lasso highlighted (size-capped)
 plan.json       the plan: prefix and cycle steps
-trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time
+trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time (event: samples sent)
 \\*.png          the figures of :mod:`ltlsyn.plots`
 ============== ===========================================================
 """
@@ -127,20 +127,23 @@ def report(solution: Solution) -> dict[str, Any]:
 
 
 def trajectory_csv(solution: Solution) -> str:
-    """``t, xe1…xen, xr1…xrn, event`` per output time of the run (event = 1 at samples)."""
+    """``t, xe1…xen, xr1…xrn, event`` per output time of the run.
+
+    ``event`` is the number of samples sent at that time (on the first row with
+    that time; usually 1, 2 when two law switches fall on one instant), else 0.
+    """
     run = solution.run
     n = run.states.shape[1]
     header = ["t", *[f"xe{i + 1}" for i in range(n)], *[f"xr{i + 1}" for i in range(n)], "event"]
-    samples = set(np.asarray(run.sample_times).tolist())
+    pending: dict[float, int] = {}
+    for t in np.asarray(run.sample_times).tolist():
+        pending[t] = pending.get(t, 0) + 1
     buf = io.StringIO()
     buf.write(",".join(header) + "\n")
-    marked: set[float] = set()
     for t, xe, xr in zip(
         run.times.tolist(), run.states.tolist(), run.reference.tolist(), strict=True
     ):
-        event = 1 if (t in samples and t not in marked) else 0
-        if event:
-            marked.add(t)
+        event = pending.pop(t, 0)
         row = [repr(t), *map(repr, xe), *map(repr, xr), str(event)]
         buf.write(",".join(row) + "\n")
     return buf.getvalue()

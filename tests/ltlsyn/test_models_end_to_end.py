@@ -101,3 +101,35 @@ def test_plan_word_satisfies_robust_formula(solved):
     prefix = [labels[plan.start_cell]] + [labels[s.next_cell] for s in plan.prefix]
     cycle = [labels[s.next_cell] for s in plan.cycle]
     assert evaluate(robust, prefix, cycle)
+
+
+def test_outputs_of_every_model(solved, tmp_path):
+    import csv
+    import json
+
+    from ltlsyn.output import OutputDir
+    from ltlsyn.report import write_outputs
+
+    name, problem, sol = solved
+    written = set(write_outputs(sol, OutputDir(tmp_path)))
+    expected = {
+        "report.json",
+        "buchi.hoa",
+        "trajectory.csv",
+        "workspace.png",
+        "events.png",
+        "errors.png",
+    }
+    if problem.feedback is None:
+        expected |= {"fts.dot", "product.dot", "plan.json"}
+    assert expected <= written
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["status"] == "satisfied"
+    assert report["simulation"]["events"] == sol.run.n_events
+    if problem.feedback is None:
+        assert report["abstraction"]["cells"] == sol.abstraction.fts.n_cells
+        assert report["product"]["states"] == sol.planning.product.n_states
+        assert report["plan"]["cycle"] == list(sol.planning.plan.cells_cycle)
+    rows = list(csv.DictReader((tmp_path / "trajectory.csv").open()))
+    assert len(rows) == sol.run.times.size
+    assert sum(int(r["event"]) for r in rows) == sol.run.n_samples
