@@ -1,7 +1,8 @@
 """Product benchmark: accepting-lasso search on N×N grids against Spot and networkx.
 
 Run ``python -m benchmarks.product`` (options: ``--sizes``, ``--repeats``,
-``--networkx-max-n``, ``--quick``).  It prints a table and writes
+``--networkx-max-n``, ``--quick`` for a smoke run at N = 20, 40 that writes
+``product_quick.json`` instead).  It prints a table and writes
 ``benchmarks/results/product.json``: one row per (N, formula, impl) with ``N``,
 ``formula``, ``impl``, ``product_states``, ``product_edges``, ``seconds``
 (median of the repeats), ``cost`` and details, plus a summary with the ratios
@@ -15,8 +16,10 @@ them that reaches the right edge (each N/5 cells thick).
 
 Implementations, in the same process on the same instance:
 
-* ``fast``: :func:`ltlsyn.product.build_product` (on the fly, stopping early
-  once a lasso is in sight) + :func:`ltlsyn.lasso.find_lasso` ``mode="fast"``;
+* ``fast``: :func:`ltlsyn.product.build_product` (reachable part, one
+  vectorized pass) + :func:`ltlsyn.lasso.find_lasso` ``mode="fast"``;
+* ``fast_early_stop``: the same search on a product explored on the fly that
+  stops once a lasso is in sight (``stop_at_lasso=True``);
 * ``optimal``: the whole reachable product + ``mode="optimal"`` (exact minimum
   of prefix + cycle cost);
 * ``spot``: Spot's own on-the-fly product and emptiness check of the FTS (as a
@@ -277,9 +280,11 @@ def main(argv: list[str] | None = None) -> None:
         values = ", ".join(f"{t}: {'-' if v is None else f'{v:.2f}'}" for t, v in per.items())
         print(f"  {impl:<15} {values}")
     print("targets:", json.dumps(summary["targets"]))
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps({"rows": rows, "summary": summary}, indent=2) + "\n")
-    print(f"\nwrote {RESULTS}")
+    # a smoke run must not overwrite the committed results
+    out = RESULTS.with_name("product_quick.json") if args.quick else RESULTS
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"rows": rows, "summary": summary}, indent=2) + "\n")
+    print(f"\nwrote {out}")
 
 
 if __name__ == "__main__":
