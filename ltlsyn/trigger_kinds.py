@@ -192,15 +192,21 @@ def state_difference_radius(beta: float, alpha: float, threshold: float) -> floa
     It lies below the exact root ``(√(β² + 4αε1) − β)/(2α)`` of ``α r² + β r = ε1``
     (the paper's relaxation), so ``‖x_e − x_k‖`` below it keeps ``‖δ‖ ≤ ε1``.
 
+    The relaxation degenerates where ``β = 0`` (it gives 0, which would trigger
+    without end): there the exact root ``√(ε1/α)`` is used, which the same proof
+    shows sufficient; with ``α = β = 0`` as well, ``δ ≡ 0`` (a constant law under
+    constant input fields) and no sample is ever needed: the radius is infinite.
+
     Examples
     --------
     >>> round(state_difference_radius(1.0, 1.0, 0.05), 12)
     0.041666666667
+    >>> state_difference_radius(0.0, 0.0, 0.05), round(state_difference_radius(0.0, 4.0, 0.04), 12)
+    (inf, 0.1)
     """
-    denominator = beta * beta + 4.0 * alpha * threshold
-    if denominator <= 0.0:
-        return 0.0
-    return beta * threshold / denominator
+    if beta <= 0.0:
+        return math.sqrt(threshold / alpha) if alpha > 0.0 else math.inf
+    return beta * threshold / (beta * beta + 4.0 * alpha * threshold)
 
 
 def radius_event(radius: Callable[[float], float], x: Any) -> EventFunction:
@@ -332,13 +338,15 @@ class KappaTrigger:
         object.__setattr__(
             self, "threshold", _positive(self.threshold, "threshold", "KappaTrigger")
         )
-        object.__setattr__(self, "kappa", _positive(self.kappa, "kappa", "KappaTrigger"))
+        object.__setattr__(
+            self, "kappa", _positive(self.kappa, "kappa", "KappaTrigger", allow_zero=True)
+        )
 
     def radius_function(
         self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
     ) -> Callable[[float], float]:
-        """``s -> ε1/κ`` (constant)."""
-        radius = self.threshold / self.kappa
+        """``s -> ε1/κ`` (constant; infinite for κ = 0, where δ ≡ 0)."""
+        radius = self.threshold / self.kappa if self.kappa > 0.0 else math.inf
         return lambda s: radius
 
     def event_function(

@@ -189,12 +189,9 @@ def kappa_trigger(
     2.0
     """
     c = _constants(constants, "kappa_trigger")
+    # κ = 0 (a constant law, or input fields that vanish): δ ≡ 0, no sample is ever
+    # needed, and the trigger's radius ε1/κ is infinite
     kappa = kappa_bound(dyn, law, lo, hi, coordinates=coordinates, grid=grid)
-    if kappa <= 0.0:
-        raise TriggerError(
-            "kappa_trigger: κ = 0 on the box (the law is constant or the input fields vanish); "
-            "no sample is ever needed — use PeriodicTrigger or a larger box"
-        )
     return KappaTrigger(threshold=c.threshold(eps), kappa=kappa, eps=float(eps), constants=c)
 
 

@@ -58,6 +58,9 @@ gains = st.one_of(st.just(0.0), st.floats(1e-6, 5.0))
 def test_state_difference_radius_keeps_the_lemma_bound(beta, alpha, eps1):
     r = state_difference_radius(beta, alpha, eps1)
     assert r >= 0.0
+    if alpha == beta == 0.0:  # δ ≡ 0 whatever the state difference: no bound needed
+        assert r == np.inf
+        return
     # the quadratic bound of Lemma "l:del" at radius r stays within ε1 …
     assert alpha * r * r + beta * r <= eps1 * (1 + 1e-12)
     # … and r is below the exact root (the paper's relaxation)
@@ -117,11 +120,31 @@ def test_kappa_bound_of_a_linear_system(case):
     assert kappa == pytest.approx(expected)
 
 
-def test_kappa_trigger_rejects_a_constant_law():
+def test_kappa_trigger_of_a_constant_law_never_fires():
+    # a constant law: the held input equals the continuous one, δ ≡ 0, κ = 0
+    from ltlsyn.simulate import simulate
+
     dyn, _, _ = example1()
-    constant = AffineLaw(K=np.zeros((1, 2)), k=[1.0])
-    with pytest.raises(TriggerError, match="κ = 0"):
-        kappa_trigger(dyn, constant, EPS, constants="unit", lo=[-1, -1], hi=[1, 1])
+    constant = AffineLaw(K=np.zeros((1, 2)), k=[0.3])
+    trig = kappa_trigger(dyn, constant, EPS, constants="unit", lo=[-1, -1], hi=[1, 1])
+    assert trig.kappa == 0.0
+    run = simulate(dyn, constant, [0.0, 1.0], trigger=trig, horizon=2.0)
+    assert run.n_events == 0
+    assert run.tube_error <= 1e-9
+
+
+def test_state_difference_radius_degenerate_cases():
+    from ltlsyn.triggers import state_difference_radius
+
+    # β = 0: the paper's relaxation is 0; the exact root of α r² = ε1 is used instead
+    assert state_difference_radius(0.0, 4.0, 0.04) == pytest.approx(0.1)
+    assert 4.0 * 0.1**2 == pytest.approx(0.04)
+    # α = β = 0: δ ≡ 0, never sample
+    assert state_difference_radius(0.0, 0.0, 0.04) == np.inf
+    # otherwise the paper's formula, below the exact root
+    r = state_difference_radius(1.0, 2.0, 0.05)
+    assert r == pytest.approx(0.05 / (1 + 0.4))
+    assert 2.0 * r**2 + r <= 0.05
 
 
 def test_periodic_trigger_counts_down_to_the_next_sample():
