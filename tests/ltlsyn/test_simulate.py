@@ -15,6 +15,7 @@ from ltlsyn.lyapunov import estimate_constants, lyapunov_constants
 from ltlsyn.run import periodic_baseline
 from ltlsyn.simulate import SimulationOptions, simulate, simulate_plan
 from ltlsyn.triggers import (
+    DeltaTrigger,
     EventFunction,
     PeriodicTrigger,
     TriggerDesign,
@@ -136,11 +137,28 @@ def test_example1_computed_constants_and_state_difference_need_more_events(examp
 
 
 def test_zeno_guard_names_time_and_state():
-    # at the origin f(x) = 0, so β = 0 and the state-difference radius is 0: Zeno
+    # a δ-threshold of 1e-12 forces samples far more often than a floor of 1e-3 allows
+    dyn, law, _ = example1()
+    trig = DeltaTrigger(threshold=1e-12)
+    with pytest.raises(
+        ZenoError, match=r"inter-event time .* < zeno_floor 0\.001 at t = .*x_e = \["
+    ):
+        simulate(
+            dyn,
+            law,
+            [0.0, 1.0],
+            trigger=trig,
+            horizon=1.0,
+            options=SimulationOptions(zeno_floor=1e-3),
+        )
+
+
+def test_state_difference_trigger_at_an_equilibrium_is_not_zeno():
+    # at the origin f_i(x) = 0, so β = 0; the exact root of α r² = ε1 keeps it finite
     dyn, law, _ = example1()
     trig = state_difference_trigger(dyn, law, EPS, constants="unit", lo=[-1, -1], hi=[1, 1])
-    with pytest.raises(ZenoError, match=r"t = 0.*x_e = \[0\.0, 0\.0\]"):
-        simulate(dyn, law, [0.0, 0.0], trigger=trig, horizon=1.0)
+    run = simulate(dyn, law, [0.0, 0.0], trigger=trig, horizon=1.0)
+    assert run.n_events == 0 and run.tube_error == 0.0
 
 
 # ------------------------------------------------------------ random systems
