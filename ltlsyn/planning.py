@@ -17,8 +17,8 @@ from abstraction.exceptions import GeometryError
 from abstraction.fts import FTS
 from ltlsyn.automaton import BuchiAutomaton
 from ltlsyn.exceptions import ResourceLimitError
-from ltlsyn.lasso import Lasso, Unrealizable, find_lasso
-from ltlsyn.plan import Plan, plan_from_lasso
+from ltlsyn.lasso import Lasso, find_lasso
+from ltlsyn.plan import Plan, Unrealizable, plan_from_lasso
 from ltlsyn.problem import Problem
 from ltlsyn.product import Product, build_product
 
@@ -137,7 +137,10 @@ def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton) -> Planning:
     """
     cell0 = initial_cell(problem, fts)
     mode = problem.planner.mode
-    prod = build_product(fts, aut, cell0, stop_at_lasso=(mode == "fast"))
+    # the whole reachable product, also in fast mode: on these systems the vectorized
+    # build is faster than the on-the-fly exploration that stops at the first lasso
+    # (python -m benchmarks.product, rows fast_early_stop), and it is what DOT shows
+    prod = build_product(fts, aut, cell0)
     limit = problem.limits.max_product_states
     if prod.n_states > limit:
         raise ResourceLimitError(
