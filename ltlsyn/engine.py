@@ -50,7 +50,7 @@ from ltlsyn.exceptions import (
     TriggerError,
     ZenoError,
 )
-from ltlsyn.run import LegRecord, Run
+from ltlsyn.run import DenseTrajectory, LegRecord, Run
 from ltlsyn.triggers import TriggerDesign
 
 __all__ = ["SimulationOptions", "Leg", "Engine"]
@@ -203,6 +203,7 @@ class Engine:
         self.active_trigger: Any = None
         self.times: list[np.ndarray] = []
         self.blocks: list[np.ndarray] = []
+        self.segments: list[tuple[float, float, Any]] = []
         self.legs: list[LegRecord] = []
         self.recovered = 0
         self.leg_start = True
@@ -247,8 +248,9 @@ class Engine:
             self.u_applied = np.asarray(sample.law(sample.state), dtype=float).reshape(-1)
 
     # -- recording ---------------------------------------------------------------
-    def record(self, t: np.ndarray, z: np.ndarray) -> None:
-        """Keep a segment's grid times and states for the :class:`~ltlsyn.run.Run`."""
+    def record(self, t: np.ndarray, z: np.ndarray, dense: Any) -> None:
+        """Keep a segment's grid times, states and dense output for the :class:`~ltlsyn.run.Run`."""
+        self.segments.append((float(t[0]), float(t[-1]), dense))
         # A segment's first point repeats the previous segment's last one, except at
         # the start of a leg, where the reference has just restarted.
         skip = 0 if self.leg_start else 1
@@ -346,7 +348,7 @@ class Engine:
             grid = np.append(grid[keep], t_end)
             z_grid = np.column_stack((z_grid[:, keep], sol.sol(t_end)))
         z_end = z_grid[:, -1].copy()
-        self.record(grid, z_grid)
+        self.record(grid, z_grid, sol.sol)
         return t_end, z_end, kind
 
     def _grid(self, steps: np.ndarray, t0: float, t_end: float) -> np.ndarray:
@@ -449,4 +451,5 @@ class Engine:
             trigger=description,
             eps=eps,
             recovered_events=self.recovered,
+            dense=DenseTrajectory(tuple(self.segments), n=n) if self.segments else None,
         )

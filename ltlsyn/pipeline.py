@@ -37,7 +37,7 @@ from abstraction.regions import Polytope
 from abstraction.transitions import build_fts
 from ltlsyn.automaton import BuchiAutomaton
 from ltlsyn.delays import ConstantDelay, UniformDelay
-from ltlsyn.exceptions import ResourceLimitError
+from ltlsyn.exceptions import ResourceLimitError, SimulationError
 from ltlsyn.monitor import Timeline, membership, speed_bound, timeline
 from ltlsyn.problem import Problem
 from ltlsyn.run import PeriodicBaseline, Run, periodic_baseline
@@ -240,23 +240,11 @@ class Verification:
         return self.satisfied and self.tube_held and self.reference_robust is not False
 
 
-def _dense(run: Run, states: str) -> Callable[[np.ndarray], np.ndarray]:
-    """A callable evaluating the run's trajectory at any times (dense output)."""
-    dense = getattr(run, "dense_" + states, None)
-    if dense is not None:
-        return dense
-    times = np.asarray(run.times)
-    values = np.asarray(getattr(run, states))
-
-    def evaluate(t: np.ndarray) -> np.ndarray:
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        # right-continuous at repeated times (a law switch)
-        idx = np.clip(np.searchsorted(times, t, side="right"), 1, times.size - 1)
-        t0, t1 = times[idx - 1], times[idx]
-        w = np.where(t1 > t0, (t - t0) / np.where(t1 > t0, t1 - t0, 1.0), 1.0)
-        return values[idx - 1] + w[:, None] * (values[idx] - values[idx - 1])
-
-    return evaluate
+def _dense(run: Run, which: str) -> Callable[[np.ndarray], np.ndarray]:
+    """Evaluate the run's ``"states"`` or ``"reference"`` at any times (dense output)."""
+    if run.dense is None:
+        raise SimulationError("verify: the run carries no dense output to monitor")
+    return getattr(run.dense, which)
 
 
 def _monitor(

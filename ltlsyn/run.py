@@ -15,19 +15,68 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ltlsyn.exceptions import SimulationError, TriggerError
 
-__all__ = ["SAMPLE_KINDS", "LegRecord", "Run", "PeriodicBaseline", "periodic_baseline"]
+__all__ = [
+    "SAMPLE_KINDS",
+    "DenseTrajectory",
+    "LegRecord",
+    "Run",
+    "PeriodicBaseline",
+    "periodic_baseline",
+]
 
 #: Kinds of samples: the one at the start, those the trigger asked for, those a law
 #: switch forced, and those taken when a delayed sample arrived and the trigger was
 #: already due (the trigger cannot fire while a sample is in flight).
 SAMPLE_KINDS = ("initial", "trigger", "switch", "late")
+
+
+@dataclass(frozen=True, eq=False)
+class DenseTrajectory:
+    """The integrator's dense output of a run, segment by segment.
+
+    ``segments[i] = (t0, t1, sol)`` with ``sol`` a :class:`scipy.integrate.OdeSolution`
+    of the augmented state ``(x, x_e)`` on ``[t0, t1]``.  Evaluation is
+    right-continuous at a segment boundary (a law switch restarts the reference
+    there; the event-triggered state is continuous).
+
+    Examples
+    --------
+    >>> from scipy.integrate import solve_ivp
+    >>> sol = solve_ivp(lambda t, z: -z, (0, 1), [1.0, 2.0], dense_output=True, rtol=1e-10)
+    >>> dense = DenseTrajectory(((0.0, 1.0, sol.sol),), n=1)
+    >>> dense.states([0.5]).round(6).tolist()
+    [[1.213061]]
+    """
+
+    segments: tuple[tuple[float, float, Any], ...]
+    n: int
+
+    def __call__(self, t: Any) -> np.ndarray:
+        """Augmented states ``(x, x_e)`` at the times ``t``, shape ``(N, 2n)``."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        starts = np.array([seg[0] for seg in self.segments])
+        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        out = np.empty((t.size, 2 * self.n))
+        for i in np.unique(idx).tolist():
+            sel = idx == i
+            t0, t1, sol = self.segments[i]
+            out[sel] = np.asarray(sol(np.clip(t[sel], t0, t1))).reshape(2 * self.n, -1).T
+        return out
+
+    def states(self, t: Any) -> np.ndarray:
+        """Event-triggered states ``x_e`` at the times ``t``."""
+        return self(t)[:, self.n :]
+
+    def reference(self, t: Any) -> np.ndarray:
+        """Reference states ``x`` at the times ``t``."""
+        return self(t)[:, : self.n]
 
 
 def _frozen(values: Any, name: str, *, ndim: int) -> np.ndarray:
@@ -94,6 +143,9 @@ class Run:
         Description of the trigger (the first leg's, for a plan).
     eps : float or None
         The tube radius the trigger was designed for, when known.
+    dense : DenseTrajectory or None
+        The integrator's dense output, to evaluate the trajectories at any time
+        (the monitor locates region crossings on it).
     recovered_events : int
         Events ``solve_ivp`` missed (a sign change inside one step) that the re-check
         grid found and located on the dense output.
@@ -112,6 +164,7 @@ class Run:
     trigger: str
     eps: float | None = None
     recovered_events: int = 0
+    dense: DenseTrajectory | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         for name, ndim in (

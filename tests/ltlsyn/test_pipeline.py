@@ -36,12 +36,20 @@ def test_example1_monitored_word_satisfies_formula_by_reference_evaluator(exampl
     ver = sol.verification
     f_g_r1 = unary("F", unary("G", ap("r1")))
     assert evaluate(f_g_r1, ver.prefix, ver.cycle)
-    # the crossing into B_0(0.1) is located on the trajectory: |x_e(t_c)| = 0.1
+    # the crossing into B_0(0.1) is located on the trajectory: re-integrate the
+    # event-triggered loop independently (held input u = -x2(t_k) from the last sample)
+    from scipy.integrate import solve_ivp
+
     (tc,) = ver.timeline.times
-    i = np.searchsorted(sol.run.times, tc)
-    t0, t1 = sol.run.times[i - 1], sol.run.times[i]
-    x = sol.run.states[i - 1] + (tc - t0) / (t1 - t0) * (sol.run.states[i] - sol.run.states[i - 1])
-    assert np.linalg.norm(x) == pytest.approx(0.1, abs=1e-6)
+    k = np.searchsorted(sol.run.sample_times, tc) - 1
+    tk, xk = sol.run.sample_times[k], sol.run.sample_states[k]
+    u = -xk[1]
+
+    def held(t, x):
+        return [-np.sin(x[0]) - x[1] * u, -x[1] + x[0] * u]
+
+    x_tc = solve_ivp(held, (tk, tc), xk, rtol=1e-12, atol=1e-14).y[:, -1]
+    assert np.linalg.norm(x_tc) == pytest.approx(0.1, abs=1e-8)
 
 
 def test_example1_violated_formula_is_reported(example1):
