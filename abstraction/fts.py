@@ -217,9 +217,9 @@ def fts_to_dot(fts: FTS, *, name: str = "fts", highlight: Iterable[int] = ()) ->
     marked = set(int(c) for c in highlight)
     lines = [f"digraph {_dot_id(name)} {{", "  node [shape=box, fontname=Helvetica];"]
     for c, lab in enumerate(fts.labels):
-        text = f"c{c}\\n{{{', '.join(sorted(lab))}}}"
+        text = _dot_id(f"c{c}\n{{{', '.join(sorted(lab))}}}").replace("\n", "\\n")
         style = ', style=filled, fillcolor="#ffe08a"' if c in marked else ""
-        lines.append(f'  c{c} [label="{text}"{style}];')
+        lines.append(f"  c{c} [label={text}{style}];")
     for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True):
         lines.append(f"  c{s} -> c{t};")
     lines.append("}")
