@@ -242,6 +242,36 @@ def _syntax_error(text: str, report: str) -> FormulaSyntaxError:
     )
 
 
+#: Budget of Spot's error report (see :func:`_error_report`).
+_REPORT_SECONDS = 5.0
+_REPORT_BYTES = 1 << 26
+
+
+def _format_errors(parsed: Any) -> bytes:
+    report = spot.ostringstream()
+    parsed.format_errors(report)
+    return report.str().encode(errors="replace")
+
+
+def _error_report(parsed: Any) -> str:
+    """Spot's formatted parse errors, made in a child process under a small budget.
+
+    On some inputs (``F[]->``) Spot's parser leaves an error location whose
+    end precedes its start, and the report then underlines it with billions of
+    carets (tens of seconds, gigabytes).  In a child process that costs at most
+    :data:`_REPORT_SECONDS` and :data:`_REPORT_BYTES`; without a report the
+    error message simply has no position.
+    """
+    if not can_isolate():
+        return _format_errors(parsed).decode()
+    outcome = run_isolated(
+        lambda: _format_errors(parsed), seconds=_REPORT_SECONDS, memory_bytes=_REPORT_BYTES
+    )
+    if outcome.status is not Status.DONE or len(outcome.data) > _REPORT_BYTES // 4:
+        return ""
+    return outcome.data.decode(errors="replace")
+
+
 def _parse_spot(
     text: Any, *, check_operators: bool = True, max_chars: int | None = MAX_FORMULA_CHARS
 ) -> Any:
@@ -265,9 +295,7 @@ def _parse_spot(
     with _spot_errors(f"parsing {text!r}", FormulaSyntaxError):
         parsed = spot.parse_infix_psl(one_line)
         if parsed.errors:
-            report = spot.ostringstream()
-            parsed.format_errors(report)
-            raise _syntax_error(text, report.str())
+            raise _syntax_error(text, _error_report(parsed))
         f = parsed.f
     if check_operators:
         _fold(f, _check_operator)
