@@ -2,18 +2,16 @@
 
 Formulas (syntax, ``X``, unknown atoms, atoms that differ only in case, empty,
 ``true``/``false``, size limits), model data (dimension mismatches, NaN/inf,
-balls with negative radius, empty or unbounded polytopes), hostile expressions
-through the loader, a guard on the package sources, the exception hierarchy,
-and the resource limits (partition, product).  The bounded Spot translation
-is tested in ``test_budget.py`` and ``test_isolation.py``; the CLI's view of
-the same errors in ``test_cli_errors.py``; fuzzing in ``test_fuzz.py``.
+balls with negative radius, empty or unbounded polytopes), the exception
+hierarchy, and the resource limits (partition, product).  The bounded Spot
+translation is tested in ``test_budget.py`` and ``test_isolation.py``; the
+CLI's view of the same errors in ``test_cli_errors.py``; hostile input, the
+source guard and fuzzing in ``test_fuzz.py``.
 """
 
 from __future__ import annotations
 
-import ast
 import copy
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,7 +23,6 @@ import ltlsyn.exceptions as lexc
 from abstraction.dynamics import single_integrator
 from abstraction.regions import Ball, Polytope, box, contract
 from ltlsyn.exceptions import (
-    ExpressionError,
     FormulaError,
     FormulaSyntaxError,
     FormulaTooLargeError,
@@ -38,7 +35,6 @@ from ltlsyn.formula import parse
 from ltlsyn.model import load_model, model_from_dict
 from ltlsyn.problem import Problem, problem_from_model
 from ltlsyn.spot_adapter import MAX_FORMULA_ATOMS, MAX_FORMULA_CHARS, MAX_FORMULA_NODES
-from tests.ltlsyn.test_expr import HOSTILE
 
 REPO = Path(__file__).resolve().parents[2]
 REGIONS = ("goal", "pit")
@@ -435,145 +431,6 @@ def test_geometry_and_dynamics_objects_name_the_problem(build, error, fragments)
         build()
     for fragment in fragments:
         assert fragment in str(info.value)
-
-
-# --------------------------------------------------------- hostile model expressions
-
-
-def _expression_model(field: str, text: str) -> dict:
-    dynamics = {"kind": "input_affine", "f0": ["-x1", "-x2"], "f": [["1", "0"]]}
-    dynamics["feedback"] = ["-x1"]
-    if field == "f":
-        dynamics["f"] = [[text, "0"]]
-    else:
-        dynamics[field] = [text] + dynamics[field][1:]
-    return changed(("dynamics",), dynamics)
-
-
-def _toml_model(data: dict) -> str:
-    """A model dict as TOML text (tables of scalars and lists; json quotes are TOML's)."""
-    lines = [f"name = {json.dumps(data['name'])}"]
-
-    def table(prefix: str, node: dict) -> None:
-        scalars = {k: v for k, v in node.items() if not isinstance(v, dict)}
-        lines.append(f"[{prefix}]")
-        lines.extend(f"{k} = {json.dumps(v)}" for k, v in scalars.items())
-        for k, v in node.items():
-            if isinstance(v, dict):
-                table(f"{prefix}.{k}", v)
-
-    for key, value in data.items():
-        if isinstance(value, dict):
-            table(key, value)
-    return "\n".join(lines) + "\n"
-
-
-@pytest.mark.parametrize("field", ["f0", "f", "feedback"])
-@pytest.mark.parametrize("template", HOSTILE)
-def test_hostile_expressions_in_model_files_are_rejected_unevaluated(
-    template, field, tmp_path, monkeypatch
-):
-    import ltlsyn.expr as expr
-
-    def forbidden(*args, **kwargs):
-        raise AssertionError("an expression was evaluated while loading a model")
-
-    monkeypatch.setattr(expr, "_eval", forbidden)
-    monkeypatch.setattr(expr, "compile_vector", forbidden)
-    sentinel = tmp_path / "pwned"
-    text = template.format(sentinel=sentinel)
-    path = tmp_path / "hostile.toml"
-    path.write_text(_toml_model(_expression_model(field, text)), encoding="utf-8")
-    with pytest.raises(ExpressionError) as info:
-        load_model(path)
-    key = "dynamics.f[0][0]" if field == "f" else f"dynamics.{field}[0]"
-    assert str(path) in str(info.value) and f"key '{key}'" in str(info.value)
-    assert not sentinel.exists()
-
-
-def test_the_expression_model_itself_loads(tmp_path):
-    path = tmp_path / "fine.toml"
-    path.write_text(_toml_model(_expression_model("f0", "-x1 + sin(t)")), encoding="utf-8")
-    assert load_model(path).dynamics.f0 is not None
-
-
-@pytest.mark.parametrize(
-    ("path", "value", "fragment"),
-    [
-        (("spec", "formula"), "__import__('os').system('true')", "syntax error in formula"),
-        (("regions", "__class__"), {"box": [[0, 1], [0, 1]]}, "region names start with"),
-        (("__proto__",), {"x": 1}, "unknown key"),
-        (("dynamics", "kind"), "os.system", "is not one of"),
-    ],
-)
-def test_hostile_text_elsewhere_in_a_model_is_plain_bad_data(path, value, fragment):
-    assert fragment in model_error(changed(path, value))
-
-
-# ------------------------------------------------------------------ a source guard
-
-#: Calls that would run text as code or load objects from bytes, by name.
-FORBIDDEN_CALLS = {"eval", "exec", "compile", "__import__", "breakpoint"}
-#: Modules that unpickle or run commands.
-FORBIDDEN_MODULES = {"pickle", "cPickle", "dill", "cloudpickle", "marshal", "shelve", "subprocess"}
-#: Attribute calls that do the same: spot.automaton/automata run 'cmd |' file names.
-FORBIDDEN_ATTRIBUTES = {
-    ("os", "system"),
-    ("os", "popen"),
-    ("spot", "automaton"),
-    ("spot", "automata"),
-    ("importlib", "import_module"),
-}
-
-
-def forbidden_uses(source: str, filename: str) -> list[str]:
-    """Every forbidden call or import in ``source``, as 'file:line: what'."""
-    found = []
-    for node in ast.walk(ast.parse(source, filename)):
-        where = f"{filename}:{getattr(node, 'lineno', 0)}"
-        if isinstance(node, ast.Call):
-            func = node.func
-            if isinstance(func, ast.Name) and func.id in FORBIDDEN_CALLS:
-                found.append(f"{where}: {func.id}()")
-            if isinstance(func, ast.Attribute) and isinstance(func.value, ast.Name):
-                if (func.value.id, func.attr) in FORBIDDEN_ATTRIBUTES:
-                    found.append(f"{where}: {func.value.id}.{func.attr}()")
-            for kw in node.keywords:
-                if kw.arg == "allow_pickle":
-                    found.append(f"{where}: allow_pickle=")
-        if isinstance(node, ast.Import | ast.ImportFrom):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
-            names.append(getattr(node, "module", None) or "")
-            for name in names:
-                if name.split(".")[0] in FORBIDDEN_MODULES:
-                    found.append(f"{where}: import {name}")
-    return found
-
-
-@pytest.mark.parametrize(
-    "snippet",
-    [
-        "eval(text)",
-        "x = exec('1')",
-        "compile(s, 'f', 'exec')",
-        "__import__('os')",
-        "import pickle",
-        "from marshal import loads",
-        "import subprocess as sp",
-        "os.system('ls')",
-        "spot.automaton(name)",
-        "np.load(path, allow_pickle=True)",
-    ],
-)
-def test_the_source_guard_finds_each_forbidden_use(snippet):
-    assert forbidden_uses(snippet, "snippet.py")
-
-
-def test_no_package_source_runs_model_data_as_code():
-    files = sorted((REPO / "ltlsyn").glob("*.py")) + sorted((REPO / "abstraction").glob("*.py"))
-    assert len(files) > 20
-    found = [hit for f in files for hit in forbidden_uses(f.read_text(), f.name)]
-    assert found == []
 
 
 # ------------------------------------------------------------------------ resources
