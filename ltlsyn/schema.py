@@ -44,8 +44,10 @@ class Where:
 
     def __str__(self) -> str:
         parts = [self.file] if self.file else []
-        if self.key:
-            parts.append(f"key '{self.key}'")
+        if self.key:  # a quoted TOML key may hold a newline: show it escaped, on one line
+            printable = self.key.isprintable()
+            key = self.key if printable else self.key.encode("unicode_escape").decode()
+            parts.append(f"key '{key}'")
         return ": ".join(parts) or "model"
 
     def error(self, message: str) -> ModelError:
