@@ -475,6 +475,12 @@ def test_unknown_keys_suggest_the_closest_known_key():
         assert f"did you mean '{suggestion}'" in message and ".".join(path) in message
 
 
+def test_an_unprintable_key_stays_on_one_line():
+    # TOML quoted keys may hold any character: "a\nb" = 1
+    message = model_error(changed(("spec", "a\nb"), 1))
+    assert "key 'spec.a\\nb': unknown key" in message
+
+
 def test_all_errors_here_are_formula_or_model_errors():
     # the formula layer's errors surface in models as ModelError naming 'spec.formula'
     message = model_error(changed(("spec", "formula"), "G (goal -> X pit)"))
