@@ -25,11 +25,12 @@ translator runs.
 
 Bounded translation.  Those limits bound the input, not the translator, whose
 worst case is exponential: on a conjunction of four fairness implications
-``GF p -> GF q`` (35 nodes) Spot's high-effort translation runs for minutes
+``GF p -> GF q`` (33 nodes) Spot's high-effort translation runs for minutes
 (its simulation-based reductions), while the low-effort one answers in 20 ms.
 So :func:`translate` works within a :class:`TranslationBudget`: a formula of at
 most :data:`INLINE_NODES` nodes is translated in this process at high effort
-(measured: under 0.2 s on 2,000 random formulas of that size); a larger one is
+(at most tens of milliseconds over about 1,300 random formulas of that size,
+``python -m benchmarks.translation``); a larger one is
 translated at high effort in a child process (:mod:`ltlsyn.isolation`) for at
 most ``high_effort_seconds``, then, if that did not finish, at low effort
 (:data:`FALLBACK_OPTIONS`: same language, possibly more states) for at most
