@@ -369,7 +369,8 @@ def fuzz_file(tmp_path_factory):
 @settings(suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(blob=mutated_model_text())
 def test_fuzz_mutated_model_files(fuzz_file, blob):
-    """load_model ends in a Model or a ModelError; a Model in a Problem or a ModelError."""
+    """load_model ends in a Model or a ModelError; a Model in a Problem (with its robust
+    regions) or a ModelError."""
     fuzz_file.write_bytes(blob)
     with time_bound():
         try:
@@ -380,6 +381,9 @@ def test_fuzz_mutated_model_files(fuzz_file, blob):
         assert isinstance(model, Model)
         try:
             problem = problem_from_model(model)
+            # what 'ltlsyn check' does next: the robust regions and the contracted workspace
+            problem.robust_regions()
+            problem.contracted_workspace()
         except ModelError as exc:
             assert str(fuzz_file) in str(exc) and "\n" not in str(exc)
             return
