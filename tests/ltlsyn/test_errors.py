@@ -336,6 +336,19 @@ def test_bad_model_values_are_named_with_their_key(path, value, fragments):
         assert fragment in message, (fragment, message)
 
 
+def test_not_toml_names_the_line_and_column(tmp_path):
+    lines = (REPO / "models/reach_avoid_affine.toml").read_text().splitlines()
+    number = next(i for i, line in enumerate(lines) if line.startswith("epsilon"))
+    lines[number] = "epsilon = = 0.1"
+    path = tmp_path / "broken.toml"
+    path.write_text("\n".join(lines))
+    with pytest.raises(ModelError) as info:
+        load_model(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: not valid TOML: ")
+    assert f"(at line {number + 1}, column {len('epsilon = ') + 1})" in message
+
+
 def test_nan_in_toml_text_is_rejected(tmp_path):
     text = (REPO / "models/reach_avoid_affine.toml").read_text()
     assert "A = [[-0.05, 0.1]" in text
