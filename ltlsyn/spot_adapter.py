@@ -514,7 +514,7 @@ def _translate_isolated(f: Any, text: str, budget: TranslationBudget) -> _Transl
         (Effort.HIGH, TRANSLATION_OPTIONS, budget.high_effort_seconds),
         (Effort.LOW, FALLBACK_OPTIONS, budget.fallback_seconds),
     )
-    ran_out = "time"
+    ran_out = ""
     for effort, options, seconds in attempts:
         outcome = run_isolated(
             _hoa_work(f, options), seconds=seconds, memory_bytes=budget.memory_bytes
@@ -522,10 +522,14 @@ def _translate_isolated(f: Any, text: str, budget: TranslationBudget) -> _Transl
         if outcome.status is Status.DONE:
             aut = _parse_hoa(outcome.data.decode())
             return _Translated(aut, effort, True, time.perf_counter() - start)
-        if outcome.status is Status.FAILED:
-            if "memory" not in outcome.detail and "killed by signal" not in outcome.detail:
-                raise AutomatonError(f"Spot failed while translating {text!r}: {outcome.detail}")
+        if outcome.status is Status.TIMEOUT:
+            ran_out = "time"
+        elif outcome.detail == "out of memory":
             ran_out = "memory"
+        elif "killed by signal" in outcome.detail:  # std::bad_alloc ends in abort()
+            ran_out = f"memory ({outcome.detail})"
+        else:
+            raise AutomatonError(f"Spot failed while translating {text!r}: {outcome.detail}")
     raise FormulaTooLargeError(
         f"Spot could not translate the formula '{_shown(text)}' within its budget "
         f"({budget.high_effort_seconds:g} s at high effort, then {budget.fallback_seconds:g} s "
