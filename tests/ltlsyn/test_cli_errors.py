@@ -9,6 +9,7 @@ which are results (exit 0 and 3), not errors.
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -167,6 +168,7 @@ def _fairness_model(tmp_path: Path, n: int) -> Path:
     return path
 
 
+@pytest.mark.skipif(not hasattr(signal, "SIGALRM"), reason="the time limit needs SIGALRM")
 def test_the_time_limit_stops_a_stalling_translation(tmp_path, capsys):
     """Spot needs minutes on eight fairness conditions; SIGALRM must still get through.
 

@@ -36,6 +36,8 @@ from ltlsyn.spot_adapter import translate
 from tests.ltlsyn.test_errors import changed, model_error
 from tests.ltlsyn.test_expr import CASES, HOSTILE
 
+pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGALRM"), reason="needs SIGALRM")
+
 REPO = Path(__file__).resolve().parents[2]
 MODELS = sorted((REPO / "models").glob("*.toml"))
 #: Far above what any case needs: a guard against hangs, not a speed check.
