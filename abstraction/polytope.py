@@ -36,6 +36,8 @@ def _finite_array(values: Any, what: str, where: str) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise GeometryError(f"{where}: {what} is not numeric ({exc}); give numbers") from None
     if not np.isfinite(arr).all():
+        if arr.ndim == 0:
+            raise GeometryError(f"{where}: {what} is {arr.item()!r}; give a finite number")
         bad = np.argwhere(~np.isfinite(arr))[0].tolist()
         raise GeometryError(
             f"{where}: {what} holds a non-finite value (NaN or inf) at index {bad}; "
