@@ -404,7 +404,7 @@ def test_problem_objects_check_dimensions_and_values(changes, fragments):
     [
         (lambda: Ball(centre=[0, 0], radius=-1), aexc.EmptyRegionError, ["radius -1", "> 0"]),
         (lambda: Ball(centre=[0, np.nan], radius=1), aexc.GeometryError, ["centre", "finite"]),
-        (lambda: Ball(centre=[0, 0], radius=np.inf), aexc.GeometryError, ["radius", "finite"]),
+        (lambda: Ball(centre=[0, 0], radius=np.inf), aexc.GeometryError, ["radius is inf"]),
         (
             lambda: Polytope(A=[[1, 0], [-1, 0], [0, 1], [0, -1]], b=[-1, -1, 1, 1]),
             aexc.EmptyRegionError,
