@@ -155,9 +155,7 @@ class BuchiAutomaton:
     guards: tuple[Guard, ...]
     hoa: str = ""
     formula: str = ""
-    _cache: dict[frozenset[str], np.ndarray] = field(
-        init=False, repr=False, default_factory=dict
-    )
+    _cache: dict[frozenset[str], np.ndarray] = field(init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         src = np.array(self.sources, dtype=np.int64).reshape(-1)
@@ -231,6 +229,39 @@ class BuchiAutomaton:
         """
         mask = self.edge_mask(label) & (self.sources == state)
         return np.unique(self.targets[mask])
+
+    def language_is_empty(self) -> bool:
+        """Whether the automaton accepts no word at all.
+
+        True when no accepting state on a cycle is reachable from the initial state
+        along edges whose guard is not ``false``.
+
+        Examples
+        --------
+        >>> a = Guard(cubes=(Cube(pos={"a"}),))
+        >>> BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
+        ...     sources=[0], targets=[0], guards=(a,)).language_is_empty()
+        False
+        >>> BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset(),
+        ...     sources=[0], targets=[0], guards=(a,)).language_is_empty()
+        True
+        """
+        succ: dict[int, list[int]] = {q: [] for q in range(self.n_states)}
+        for s, t, g in zip(self.sources.tolist(), self.targets.tolist(), self.guards, strict=True):
+            if g.cubes:
+                succ[s].append(t)
+
+        def reach(roots: list[int]) -> set[int]:
+            seen, stack = set(roots), list(roots)
+            while stack:
+                for r in succ[stack.pop()]:
+                    if r not in seen:
+                        seen.add(r)
+                        stack.append(r)
+            return seen
+
+        reachable = reach([self.initial])
+        return not any(q in reach(succ[q]) for q in self.accepting if q in reachable)
 
     def accepts_lasso(
         self, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]

@@ -220,6 +220,15 @@ def _unrealizable(prod: Product, reachable: np.ndarray) -> Unrealizable:
     atoms_seen = frozenset().union(*prod.fts.labels) if prod.fts.n_cells else frozenset()
     absent = sorted(set(prod.aut.atoms) - atoms_seen)
     absent_note = f"; atoms true in no cell: {absent}" if absent else ""
+    if prod.aut.language_is_empty():
+        return Unrealizable(
+            reason=UnrealizableReason.UNSATISFIABLE,
+            message=(
+                "the automaton of the formula accepts no word at all: the formula is "
+                "unsatisfiable, whatever the system does"
+            ),
+            hint="check the formula (e.g. 'false', or 'G a & F !a')",
+        )
     if prod.initial.size == 0:
         return Unrealizable(
             reason=UnrealizableReason.NO_INITIAL_STATE,
@@ -347,16 +356,15 @@ class _LayerBounds:
     def mandatory(self, q: int) -> list[int]:
         """Automaton states every product cycle through a state of layer ``q`` visits."""
         return [
-            r for r in range(self.prod.aut.n_states)
+            r
+            for r in range(self.prod.aut.n_states)
             if r != q and not _avoidable(self.successors, q, r)
         ]
 
     def bound(self, layer: int, states: np.ndarray, limit: float) -> np.ndarray:
         """``d(s, E_layer) + d(E_layer, s)`` for ``states`` (inf beyond ``limit``)."""
         prod, q = self.prod, self.prod.aut_states
-        entering = (
-            self.inside & (q[prod.targets] == layer) & (q[prod.sources] != layer)
-        )
+        entering = self.inside & (q[prod.targets] == layer) & (q[prod.sources] != layer)
         entries = np.unique(prod.targets[entering])
         if entries.size == 0:
             return np.full(states.size, np.inf)
@@ -370,9 +378,7 @@ class _LayerBounds:
 def _optimal(prod: Product, costs: np.ndarray) -> Lasso | Unrealizable:
     """Exact minimum of D(s) + C(s) by branch and bound over the candidate states."""
     graph = prod.graph(costs)
-    dist, pred, _ = dijkstra(
-        graph, indices=prod.initial, min_only=True, return_predecessors=True
-    )
+    dist, pred, _ = dijkstra(graph, indices=prod.initial, min_only=True, return_predecessors=True)
     reachable = np.isfinite(dist)
     candidates = np.flatnonzero(reachable & prod.accepting & prod.on_cycle())
     if candidates.size == 0:
@@ -427,8 +433,12 @@ def _optimal(prod: Product, costs: np.ndarray) -> Lasso | Unrealizable:
 
 
 def _tighten(
-    layers: _LayerBounds, candidates: np.ndarray, start: np.ndarray, bound: np.ndarray,
-    alive: np.ndarray, best: float,
+    layers: _LayerBounds,
+    candidates: np.ndarray,
+    start: np.ndarray,
+    bound: np.ndarray,
+    alive: np.ndarray,
+    best: float,
 ) -> None:
     """Raise ``bound`` (in place) by layer bounds until few candidates can beat ``best``.
 

@@ -30,7 +30,13 @@ if TYPE_CHECKING:
     from ltlsyn.lasso import Lasso
 
 __all__ = [
-    "MODES", "Step", "Plan", "Unrealizable", "UnrealizableReason", "plan", "plan_from_lasso",
+    "MODES",
+    "Step",
+    "Plan",
+    "Unrealizable",
+    "UnrealizableReason",
+    "plan",
+    "plan_from_lasso",
 ]
 
 #: The search modes (:func:`ltlsyn.lasso.find_lasso`).
@@ -43,6 +49,7 @@ _STEP_KEYS = ("cell", "next_cell", "transition", "aut_state", "next_aut_state", 
 class UnrealizableReason(enum.Enum):
     """Why a product has no accepting lasso."""
 
+    UNSATISFIABLE = "unsatisfiable_formula"
     NO_INITIAL_STATE = "no_initial_state"
     NO_REACHABLE_ACCEPTING = "no_reachable_accepting_state"
     ACCEPTING_NOT_ON_CYCLE = "accepting_states_on_no_cycle"
@@ -254,7 +261,7 @@ class Plan:
         except (TypeError, json.JSONDecodeError) as err:
             raise PlanError(f"Plan.from_json: not JSON text ({err})") from None
         if not isinstance(data, dict) or data.get("format") != _FORMAT:
-            raise PlanError(f"Plan.from_json: not a plan (expected \"format\": \"{_FORMAT}\")")
+            raise PlanError(f'Plan.from_json: not a plan (expected "format": "{_FORMAT}")')
         if data.get("version") != _VERSION:
             raise PlanError(
                 f"Plan.from_json: plan format version {data.get('version')!r}; this ltlsyn "

@@ -180,3 +180,16 @@ def test_docstring_examples_run():
 
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0
+
+
+@given(formulas())
+def test_language_is_empty_exactly_when_spot_says_the_formula_is_false(f):
+    from ltlsyn.spot_adapter import are_equivalent
+
+    text = to_spot(f)
+    assert translate(text).language_is_empty() == are_equivalent(text, "false")
+
+
+@pytest.mark.parametrize("text", ["false", "G a & F !a", "a & !a", "F G a & G F !a"])
+def test_unsatisfiable_formulas_have_empty_language(text):
+    assert translate(text).language_is_empty()

@@ -203,7 +203,7 @@ def test_false_is_unrealizable(tmp_path, capsys):
     code, out, err = run(capsys, "solve", model, "--out", tmp_path / "out", "--no-figures",
                          "--no-baseline")
     assert (code, err) == (3, "")
-    assert "UNREALIZABLE" in out
+    assert "UNREALIZABLE" in out and "unsatisfiable" in out
     assert (tmp_path / "out" / "report.json").exists()  # a result is still written
 
 

@@ -217,7 +217,9 @@ def test_unrealizable_reason_matches_the_brute_force(fts, aut, data):
     cell0 = data.draw(st.integers(0, fts.n_cells - 1))
     brute = brute_product(fts, aut, cell0, [1.0] * fts.n_transitions)
     reach = brute.reachable()
-    if not brute.initial:
+    if automaton_language_empty(aut):
+        expected = UnrealizableReason.UNSATISFIABLE
+    elif not brute.initial:
         expected = UnrealizableReason.NO_INITIAL_STATE
     elif not reach & brute.accepting:
         expected = UnrealizableReason.NO_REACHABLE_ACCEPTING
@@ -233,7 +235,23 @@ def test_unrealizable_reason_matches_the_brute_force(fts, aut, data):
                 assert isinstance(found, Lasso)
             else:
                 assert isinstance(found, Unrealizable) and found.reason is expected
-                assert "refine the partition" in found.hint and "ε" in found.hint
+                if expected is UnrealizableReason.UNSATISFIABLE:
+                    assert "check the formula" in found.hint
+                else:
+                    assert "refine the partition" in found.hint and "ε" in found.hint
+
+
+def automaton_language_empty(aut: BuchiAutomaton) -> bool:
+    """No accepting state reachable and on a cycle, by boolean transitive closure."""
+    n = aut.n_states
+    adj = np.zeros((n, n), dtype=bool)
+    for s, t, g in zip(aut.sources, aut.targets, aut.guards, strict=True):
+        adj[s, t] |= bool(g.cubes)
+    closure = adj.copy()  # paths of length >= 1
+    for _ in range(n):
+        closure |= (closure.astype(int) @ adj.astype(int)) > 0
+    reachable = closure[aut.initial] | (np.arange(n) == aut.initial)
+    return not any(reachable[q] and closure[q, q] for q in aut.accepting)
 
 
 def one_state(guard: Guard, *, accepting: bool = True) -> BuchiAutomaton:
@@ -257,7 +275,16 @@ def test_reasons_and_messages_on_hand_made_cases():
     assert none.reason is UnrealizableReason.NO_INITIAL_STATE
     assert "initial cell 0" in none.message and "start in another cell" in none.hint
     never = find_lasso(build_product(fts, one_state(TRUE, accepting=False), 0))
-    assert never.reason is UnrealizableReason.NO_REACHABLE_ACCEPTING
+    assert never.reason is UnrealizableReason.UNSATISFIABLE  # the automaton accepts nothing
+    assert "unsatisfiable" in never.message and "check the formula" in never.hint
+    # F b: satisfiable, but no cell has b, so the accepting state is never reached
+    eventually_b = BuchiAutomaton(
+        atoms=("b",), n_states=2, initial=0, accepting=frozenset({1}),
+        sources=[0, 0, 1], targets=[0, 1, 1],
+        guards=(TRUE, Guard(cubes=(Cube(pos=frozenset({"b"})),)), TRUE),
+    )
+    unreached = find_lasso(build_product(fts, eventually_b, 0))
+    assert unreached.reason is UnrealizableReason.NO_REACHABLE_ACCEPTING
     # a in cell 1 is reachable, but cell 1 can only be left: G a has no cycle
     dead_end = FTS.from_edges([{"a"}, {"a"}, set()], [(0, 1), (1, 2)])
     stuck = find_lasso(build_product(dead_end, one_state(A), 0))
