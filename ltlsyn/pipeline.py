@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from abstraction.exceptions import PartitionLimitError
 from abstraction.fts import FTS
 from abstraction.partition import Partition, partition
 from abstraction.regions import Polytope
@@ -111,9 +112,15 @@ def abstract(problem: Problem) -> Abstraction:
     workspace = problem.contracted_workspace()
     regions = problem.robust_regions()
     size = problem.abstraction.max_cell_size or default_cell_size(problem.workspace)
-    part = partition(
-        workspace, regions, max_cell_size=size, max_cells=problem.abstraction.max_cells
-    )
+    try:
+        part = partition(
+            workspace, regions, max_cell_size=size, max_cells=problem.abstraction.max_cells
+        )
+    except PartitionLimitError as exc:
+        raise problem.error(
+            "abstraction.max_cells",
+            f"{exc} (in the model: raise abstraction.max_cells or abstraction.max_cell_size)",
+        ) from None
     fts = build_fts(part, problem.dyn)
     return Abstraction(
         workspace=workspace,

@@ -145,6 +145,7 @@ def test_the_partition_limit_reaches_the_cli(tmp_path, capsys):
     assert code == 2
     line = one_error_line(err)
     assert "more than max_cells=5" in line and "raise max_cells or increase max_cell_size" in line
+    assert "key 'abstraction.max_cells'" in line and str(model) in line
 
 
 def test_the_product_limit_reaches_the_cli(tmp_path, capsys):
@@ -250,10 +251,10 @@ def test_a_directory_of_other_files_is_refused_then_written_beside_with_force(tm
 
 
 def test_errors_are_ltlsyn_or_abstraction_errors_under_debug(tmp_path):
-    from abstraction.exceptions import PartitionLimitError
+    from ltlsyn.exceptions import ModelError
 
     model = with_max_cells(write_model(tmp_path), 5)
-    with pytest.raises(PartitionLimitError):
+    with pytest.raises(ModelError, match="abstraction.max_cells"):
         main(["--debug", "solve", str(model), "--out", str(tmp_path / "out"), "--quiet"])
     with pytest.raises(LtlsynError):
         main(["solve", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o"), "--debug"])
