@@ -458,10 +458,11 @@ def test_partition_limit_names_the_parameters(tiny_problem):
     from ltlsyn.pipeline import abstract
 
     small = replace(tiny_problem, abstraction=replace(tiny_problem.abstraction, max_cells=5))
-    with pytest.raises(aexc.PartitionLimitError) as info:
+    with pytest.raises(ModelError) as info:
         abstract(small)
     assert "more than max_cells=5" in str(info.value)
     assert "raise max_cells or increase max_cell_size" in str(info.value)
+    assert info.value.key == "abstraction.max_cells"
 
 
 def test_product_limit_names_the_parameter(tiny_problem):

@@ -66,10 +66,17 @@ def test_parsing_keeps_the_meaning(formula, word):
 
 @given(formulas())
 def test_parsing_is_idempotent(formula):
+    # Spot prints the operands of commutative operators in the order of its internal
+    # term ids, which depend on what the process created before; so re-parsing keeps
+    # the meaning, atoms and polarity, not necessarily the exact text
+    from ltlsyn.spot_adapter import are_equivalent
+
     f = parse(to_spot(formula))
     again = parse(f.text)
-    assert again == f and hash(again) == hash(f)
-    assert (again.nnf, dict(again.polarity)) == (f.nnf, dict(f.polarity))
+    assert are_equivalent(again.text, f.text) and are_equivalent(again.nnf, f.nnf)
+    assert (again.atoms, dict(again.polarity)) == (f.atoms, dict(f.polarity))
+    if again.text == f.text:
+        assert again == f and hash(again) == hash(f)
 
 
 @pytest.mark.parametrize(
