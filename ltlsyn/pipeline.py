@@ -23,7 +23,6 @@ abstraction.  It comes from the monitor, not from the plan.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -436,8 +435,3 @@ def _last_lap_start(run: Run, plan: Any, laps: int) -> float | None:
     index = len(plan.prefix) + (laps - 1) * len(plan.cycle)
     legs = run.legs
     return float(legs[index].start) if index < len(legs) else None
-
-
-def finite_or_none(x: float) -> float | None:
-    """JSON-friendly: ``None`` for inf/NaN."""
-    return float(x) if math.isfinite(x) else None
