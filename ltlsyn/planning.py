@@ -133,20 +133,24 @@ def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton) -> Planning:
     Raises
     ------
     ResourceLimitError
-        The product exceeds ``limits.max_product_states``.
+        The product space (cells × automaton states, what the build allocates)
+        exceeds ``limits.max_product_states``; checked before building.
     """
     cell0 = initial_cell(problem, fts)
     mode = problem.planner.mode
+    limit = problem.limits.max_product_states
+    pairs = fts.n_cells * aut.n_states
+    if pairs > limit:
+        # the one-pass build generates the moves of every (cell, automaton state) pair
+        raise ResourceLimitError(
+            f"the product space has {fts.n_cells} cells × {aut.n_states} automaton states = "
+            f"{pairs} states, above limits.max_product_states = {limit}; raise that limit or "
+            "coarsen the abstraction (abstraction.max_cell_size)"
+        )
     # the whole reachable product, also in fast mode: on these systems the vectorized
     # build is faster than the on-the-fly exploration that stops at the first lasso
     # (python -m benchmarks.product, rows fast_early_stop), and it is what DOT shows
     prod = build_product(fts, aut, cell0)
-    limit = problem.limits.max_product_states
-    if prod.n_states > limit:
-        raise ResourceLimitError(
-            f"the product has {prod.n_states} states, above limits.max_product_states = {limit}; "
-            "raise that limit or coarsen the abstraction (abstraction.max_cell_size)"
-        )
     found = find_lasso(prod, mode=mode, cost=problem.planner.cost)
     if isinstance(found, Unrealizable):
         return Planning(

@@ -471,12 +471,15 @@ def test_product_limit_names_the_parameter(tiny_problem):
 
     fts = abstract(tiny_problem).fts
     aut = automaton(tiny_problem)
-    full = plan_problem(tiny_problem, fts, aut).product.n_states
+    space = fts.n_cells * aut.n_states
     limited = replace(tiny_problem, limits=replace(tiny_problem.limits, max_product_states=10))
     with pytest.raises(ResourceLimitError) as info:
         plan_problem(limited, fts, aut)
-    assert f"the product has {full} states" in str(info.value)
+    assert f"{fts.n_cells} cells × {aut.n_states} automaton states = {space}" in str(info.value)
     assert "limits.max_product_states = 10" in str(info.value)
+    # at the limit itself it plans
+    exact = replace(tiny_problem, limits=replace(tiny_problem.limits, max_product_states=space))
+    assert plan_problem(exact, fts, aut).product.n_states <= space
 
 
 def test_unknown_keys_suggest_the_closest_known_key():
