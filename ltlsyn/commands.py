@@ -16,12 +16,10 @@ formula, robust regions and the automaton.
 from __future__ import annotations
 
 import argparse
-import signal
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
+from ltlsyn.deadline import deadline
 from ltlsyn.exceptions import ResourceLimitError
 
 __all__ = [
@@ -95,30 +93,16 @@ def add_check_command(subparsers: argparse._SubParsersAction) -> None:
     cmd.set_defaults(run=run_check)
 
 
-@contextmanager
-def _time_limit(seconds: float | None) -> Iterator[None]:
-    """Raise :class:`ResourceLimitError` once ``seconds`` have passed.
+def _time_limit(seconds: float | None) -> Any:
+    """The ``--time-limit`` deadline (see :mod:`ltlsyn.deadline`)."""
 
-    SIGALRM is handled between Python steps, so a long call inside Spot or
-    HiGHS ends first.
-    """
-    if seconds is None or not hasattr(signal, "SIGALRM"):
-        yield
-        return
-
-    def expire(signum: int, frame: Any) -> None:
-        raise ResourceLimitError(
+    def error() -> ResourceLimitError:
+        return ResourceLimitError(
             f"time limit of {seconds:g} s reached; raise --time-limit (limits.time_limit) or "
             "coarsen the abstraction (abstraction.max_cell_size)"
         )
 
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    return deadline(seconds, error)
 
 
 def _load(path: str) -> Any:

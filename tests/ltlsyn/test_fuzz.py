@@ -16,8 +16,6 @@ from __future__ import annotations
 import ast
 import json
 import signal
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +25,7 @@ from hypothesis import strategies as st
 
 from ltlsyn.automaton import BuchiAutomaton
 from ltlsyn.budget import TranslationBudget
+from ltlsyn.deadline import deadline
 from ltlsyn.exceptions import ExpressionError, FormulaError, FormulaTooLargeError, ModelError
 from ltlsyn.expr import compile_vector, derivative, parse_expression, variables
 from ltlsyn.formula import Formula, parse
@@ -52,20 +51,9 @@ class Hang(BaseException):
     """
 
 
-@contextmanager
-def time_bound(seconds: float = CASE_SECONDS) -> Iterator[None]:
+def time_bound(seconds: float = CASE_SECONDS):
     """Turn a case that runs longer than ``seconds`` into a failure (SIGALRM)."""
-
-    def expire(signum, frame):
-        raise Hang(f"a fuzz case ran longer than {seconds:g} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    return deadline(seconds, lambda: Hang(f"a fuzz case ran longer than {seconds:g} s"))
 
 
 def test_the_time_bound_stops_a_hang():

@@ -14,6 +14,7 @@ import time
 
 import pytest
 
+from ltlsyn.deadline import deadline
 from ltlsyn.exceptions import LtlsynError
 from ltlsyn.isolation import Outcome, Status, can_isolate, run_isolated
 
@@ -84,17 +85,8 @@ def test_a_signal_in_the_parent_interrupts_the_wait_and_kills_the_child(tmp_path
     """The CLI's --time-limit is a SIGALRM handler that raises: it must get through."""
     sentinel = tmp_path / "late"
 
-    def expire(signum, frame):
-        raise Interrupted
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, 0.2)
-    try:
-        with pytest.raises(Interrupted):
-            run_isolated(late_writer(sentinel, 0.8), seconds=60)
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    with pytest.raises(Interrupted), deadline(0.2, Interrupted):
+        run_isolated(late_writer(sentinel, 0.8), seconds=60)
     time.sleep(1.5)
     assert not sentinel.exists()
 
