@@ -72,14 +72,19 @@ DYNAMICS = {
 }
 
 
-def scene_partition():
+def scene_2d():
+    """The contracted workspace and the robust regions (even regions entered, odd avoided)."""
     robust = {}
     for k, (name, region) in enumerate(REGIONS.items()):
         if k % 2 == 0:
             robust[f"{name}_in"] = contract(region, EPS, name=name)
         else:
             robust[f"{name}_near"] = expand(region, EPS, name=name)
-    workspace = contract(box([[0, 10], [0, 10]]), EPS, name="workspace")
+    return contract(box([[0, 10], [0, 10]]), EPS, name="workspace"), robust
+
+
+def scene_partition():
+    workspace, robust = scene_2d()
     return partition(workspace, robust, max_cell_size=MAX_CELL_SIZE)
 
 

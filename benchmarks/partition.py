@@ -30,19 +30,9 @@ import numpy as np
 
 from abstraction.partition import Partition, partition
 from abstraction.regions import Ball, Polytope, box, contract, expand
-from benchmarks.abstraction import EPS, REGIONS
+from benchmarks.abstraction import scene_2d
 
 RESULTS = Path(__file__).parent / "results" / "partition.json"
-
-
-def scene_2d() -> tuple[Polytope, dict[str, Polytope]]:
-    robust = {}
-    for k, (name, region) in enumerate(REGIONS.items()):
-        if k % 2 == 0:
-            robust[f"{name}_in"] = contract(region, EPS, name=name)
-        else:
-            robust[f"{name}_near"] = expand(region, EPS, name=name)
-    return contract(box([[0, 10], [0, 10]]), EPS, name="workspace"), robust
 
 
 def scene_3d() -> tuple[Polytope, dict[str, Polytope]]:
