@@ -22,15 +22,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 
 from abstraction.partition import Partition, partition
 from abstraction.regions import Ball, Polytope, box, contract, expand
-from benchmarks.abstraction import scene_2d
+from benchmarks.abstraction import scene_2d, timed
 
 RESULTS = Path(__file__).parent / "results" / "partition.json"
 
@@ -81,15 +79,6 @@ def prop2part_polytope(workspace: Polytope, regions: dict[str, Polytope]) -> lis
                            if pc.is_fulldim(p))
         cells = refined
     return cells
-
-
-def timed(func, repeats: int) -> tuple[float, object]:
-    times, result = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
 
 
 def run(repeats: int) -> list[dict]:

@@ -13,12 +13,11 @@ stderr; ``--debug`` shows the traceback instead), 3 unrealizable (see
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn, TextIO
 
-from ltlsyn.commands import add_check_command, add_solve_command
+from ltlsyn.commands import add_check_command, add_solve_command, positive_float
 from ltlsyn.exceptions import USER_ERRORS
 from ltlsyn.formula import Formula, parse
 from ltlsyn.robust import AtomKind, robustify
@@ -39,16 +38,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise _UsageError(f"{message} (see '{self.prog} --help')")
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return value
 
 
 def _region_list(text: str) -> list[str]:
@@ -77,7 +66,7 @@ def add_automaton_command(subparsers: argparse._SubParsersAction) -> None:
         metavar="R1,R2,...",
         help="the known region names; every atom must be one of them",
     )
-    cmd.add_argument("--eps", type=_positive_float, metavar="E", help="the tolerance eps > 0")
+    cmd.add_argument("--eps", type=positive_float, metavar="E", help="the tolerance eps > 0")
     output = cmd.add_mutually_exclusive_group()
     output.add_argument("--hoa", action="store_true", help="print the automaton in HOA format")
     output.add_argument("--dot", action="store_true", help="print the automaton in DOT format")

@@ -16,6 +16,7 @@ formula, robust regions and the automaton.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from typing import Any
 
@@ -37,12 +38,13 @@ EXIT_VIOLATED = 1
 EXIT_UNREALIZABLE = 3
 
 
-def _positive(text: str) -> float:
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or value != value or value == float("inf"):
+    if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return value
 
@@ -68,7 +70,7 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
     )
     cmd.add_argument(
         "--time-limit",
-        type=_positive,
+        type=positive_float,
         metavar="S",
         help="give up after S seconds (overrides limits.time_limit of the model)",
     )
