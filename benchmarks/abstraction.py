@@ -37,11 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
-from abstraction.dynamics import Affine, InputBounds, Unicycle, single_integrator
-from abstraction.hvs import input_set, lp_vertex_inputs, simplex_geometry
-from abstraction.partition import partition
-from abstraction.regions import Polytope, box, contract, expand
-from abstraction.transitions import certify_transitions, fts_from_certificates
+from abstraction.certify.transitions import certify_transitions, fts_from_certificates
+from abstraction.certify.vertex_conditions import input_set, lp_vertex_inputs, simplex_geometry
+from abstraction.dynamics.bounds import InputBounds
+from abstraction.dynamics.systems import Affine, Unicycle, single_integrator
+from abstraction.geometry.polytopes import Polytope, box
+from abstraction.geometry.regions import contract, expand
+from abstraction.partition.construction import build_partition
 
 RESULTS = Path(__file__).parent / "results" / "abstraction.json"
 EPS = 0.1
@@ -85,7 +87,7 @@ def scene_2d():
 
 def scene_partition():
     workspace, robust = scene_2d()
-    return partition(workspace, robust, max_cell_size=MAX_CELL_SIZE)
+    return build_partition(workspace, robust, max_cell_size=MAX_CELL_SIZE)
 
 
 def build(part, dyn):

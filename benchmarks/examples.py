@@ -23,11 +23,11 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
-from ltlsyn.model import load_model
-from ltlsyn.output import OutputDir
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.model import load_model
+from ltlsyn.io.output import OutputDir
+from ltlsyn.io.plots import plot_errors, plot_events, plot_workspace
 from ltlsyn.pipeline import solve
-from ltlsyn.plots import plot_errors, plot_events, plot_workspace
-from ltlsyn.problem import problem_from_model
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = sorted((ROOT / "models").glob("*.toml"))

@@ -26,8 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from abstraction.partition import Partition, partition
-from abstraction.regions import Ball, Polytope, box, contract, expand
+from abstraction.geometry.polytopes import Polytope, box
+from abstraction.geometry.regions import Ball, contract, expand
+from abstraction.partition.construction import build_partition
+from abstraction.partition.simplicial import Partition
 from benchmarks.abstraction import scene_2d, timed
 
 RESULTS = Path(__file__).parent / "results" / "partition.json"
@@ -75,8 +77,7 @@ def prop2part_polytope(workspace: Polytope, regions: dict[str, Polytope]) -> lis
             if pc.is_fulldim(inside):
                 refined.append(inside)
             outside = pc.mldivide(cell, target)
-            refined.extend(p for p in getattr(outside, "list_poly", [outside])
-                           if pc.is_fulldim(p))
+            refined.extend(p for p in getattr(outside, "list_poly", [outside]) if pc.is_fulldim(p))
         cells = refined
     return cells
 
@@ -91,7 +92,8 @@ def run(repeats: int) -> list[dict]:
             baseline = {"seconds": seconds, "cells": len(cells)}
         for size in sizes:
             seconds, part = timed(
-                lambda w=workspace, r=regions, s=size: partition(w, r, max_cell_size=s), repeats
+                lambda w=workspace, r=regions, s=size: build_partition(w, r, max_cell_size=s),
+                repeats,
             )
             q = quality(part)
             row = {
@@ -123,19 +125,25 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     rows = run(args.repeats)
-    header = (f"{'scene':<16}{'size':>6}{'cells':>9}{'seconds':>9}{'cells/s':>10}"
-              f"{'min q':>10}{'q<1e-3':>8}{'speedup/cell':>14}")
+    header = (
+        f"{'scene':<16}{'size':>6}{'cells':>9}{'seconds':>9}{'cells/s':>10}"
+        f"{'min q':>10}{'q<1e-3':>8}{'speedup/cell':>14}"
+    )
     print(header)
     print("-" * len(header))
     for r in rows:
         speed = f"{r['speedup_per_cell']:.0f}x" if "speedup_per_cell" in r else "-"
-        print(f"{r['scene']:<16}{r['max_cell_size']:>6}{r['cells']:>9}{r['seconds']:>9.3f}"
-              f"{r['cells_per_second']:>10.0f}{r['min_quality']:>10.1e}"
-              f"{r['cells_quality_below_1e-3']:>8}{speed:>14}")
+        print(
+            f"{r['scene']:<16}{r['max_cell_size']:>6}{r['cells']:>9}{r['seconds']:>9.3f}"
+            f"{r['cells_per_second']:>10.0f}{r['min_quality']:>10.1e}"
+            f"{r['cells_quality_below_1e-3']:>8}{speed:>14}"
+        )
     for r in rows:
         if "baseline_seconds" in r:
-            print(f"baseline ({r['baseline']}): {r['baseline_cells']} cells in "
-                  f"{r['baseline_seconds']:.2f} s")
+            print(
+                f"baseline ({r['baseline']}): {r['baseline_cells']} cells in "
+                f"{r['baseline_seconds']:.2f} s"
+            )
             break
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(rows, indent=2) + "\n")

@@ -50,12 +50,14 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
-from abstraction.fts import FTS
-from ltlsyn.automaton import BuchiAutomaton
-from ltlsyn.export import fts_to_hoa
-from ltlsyn.lasso import Lasso, find_lasso, transition_costs
-from ltlsyn.product import build_product
-from ltlsyn.spot_adapter import hoa_intersects, translate
+from abstraction.certify.fts import FTS
+from ltlsyn.io.export import fts_to_hoa
+from ltlsyn.logic.automaton import BuchiAutomaton
+from ltlsyn.logic.spot.decisions import hoa_intersects
+from ltlsyn.logic.spot.translation import translate
+from ltlsyn.planning.construction import build_product
+from ltlsyn.planning.costs import transition_costs
+from ltlsyn.planning.lasso import Lasso, find_lasso
 from tests.ltlsyn.random_fts import grid_fts
 
 RESULTS = Path(__file__).parent / "results" / "product.json"
@@ -87,10 +89,13 @@ def networkx_optimal(fts: FTS, aut: BuchiAutomaton, cell0: int, costs: np.ndarra
     def moves(q: int, label: frozenset[str]) -> list[int]:
         key = (q, label)
         if key not in successors:
-            successors[key] = sorted({
-                int(t) for s, t, g in zip(aut.sources, aut.targets, aut.guards, strict=True)
-                if s == q and g.holds(label & frozenset(aut.atoms))
-            })
+            successors[key] = sorted(
+                {
+                    int(t)
+                    for s, t, g in zip(aut.sources, aut.targets, aut.guards, strict=True)
+                    if s == q and g.holds(label & frozenset(aut.atoms))
+                }
+            )
         return successors[key]
 
     graph = nx.DiGraph()
@@ -172,16 +177,32 @@ def measure(n: int, text: str, repeats: int, with_networkx: bool) -> list[dict]:
     rows = []
     for name in ("fast", "fast_early_stop", "optimal"):
         prod, lasso = results[name]
-        rows.append({**base, "impl": name, "product_states": prod.n_states,
-                     "product_edges": prod.n_edges, "complete": prod.complete,
-                     "seconds": seconds[name],
-                     "cost": lasso.cost if isinstance(lasso, Lasso) else None})
+        rows.append(
+            {
+                **base,
+                "impl": name,
+                "product_states": prod.n_states,
+                "product_edges": prod.n_edges,
+                "complete": prod.complete,
+                "seconds": seconds[name],
+                "cost": lasso.cost if isinstance(lasso, Lasso) else None,
+            }
+        )
     rows[-1]["build_seconds"] = seconds["build"]
     nonempty = results["spot"].nonempty
-    rows.append({**base, "impl": "spot", "product_states": whole.n_states,
-                 "product_edges": whole.n_edges, "seconds": seconds["spot"],
-                 "parse_seconds": statistics.median(parse), "hoa_text_seconds": hoa_seconds,
-                 "nonempty": nonempty, "cost": None})
+    rows.append(
+        {
+            **base,
+            "impl": "spot",
+            "product_states": whole.n_states,
+            "product_edges": whole.n_edges,
+            "seconds": seconds["spot"],
+            "parse_seconds": statistics.median(parse),
+            "hoa_text_seconds": hoa_seconds,
+            "nonempty": nonempty,
+            "cost": None,
+        }
+    )
     if (optimal_cost is not None) != nonempty:
         raise SystemExit(f"disagreement with Spot on N={n}, {text!r}")
     if with_networkx:
@@ -190,9 +211,17 @@ def measure(n: int, text: str, repeats: int, with_networkx: bool) -> list[dict]:
         baseline = networkx_optimal(fts, aut, 0, transition_costs(fts, "distance"))
         elapsed = time.perf_counter() - start
         theirs = baseline["cost"] if math.isfinite(baseline["cost"]) else None
-        rows.append({**base, "impl": "networkx", "product_states": baseline["states"],
-                     "product_edges": baseline["edges"], "seconds": elapsed, "cost": theirs,
-                     "repeats": 1})
+        rows.append(
+            {
+                **base,
+                "impl": "networkx",
+                "product_states": baseline["states"],
+                "product_edges": baseline["edges"],
+                "seconds": elapsed,
+                "cost": theirs,
+                "repeats": 1,
+            }
+        )
         agree = (theirs is None) == (optimal_cost is None) and (
             theirs is None or math.isclose(theirs, optimal_cost, rel_tol=1e-9, abs_tol=1e-9)
         )
@@ -207,8 +236,11 @@ def measure(n: int, text: str, repeats: int, with_networkx: bool) -> list[dict]:
 
 def exponent(rows: list[dict], impl: str, text: str) -> float | None:
     """Least-squares slope of log(seconds) against log(N²)."""
-    pts = [(r["N"] ** 2, r["seconds"]) for r in rows if r["impl"] == impl
-           and r["formula"] == text and r["seconds"] > 0]
+    pts = [
+        (r["N"] ** 2, r["seconds"])
+        for r in rows
+        if r["impl"] == impl and r["formula"] == text and r["seconds"] > 0
+    ]
     if len(pts) < 2:
         return None
     x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
@@ -248,14 +280,20 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--networkx-max-n", type=int, default=max(SIZES),
-                        help="run the networkx baseline only up to this N (it is slow)")
+    parser.add_argument(
+        "--networkx-max-n",
+        type=int,
+        default=max(SIZES),
+        help="run the networkx baseline only up to this N (it is slow)",
+    )
     parser.add_argument("--quick", action="store_true", help=f"sizes {QUICK_SIZES}, 1 repeat")
     args = parser.parse_args(argv)
     sizes, repeats = (QUICK_SIZES, 1) if args.quick else (args.sizes, args.repeats)
     rows: list[dict] = []
-    header = (f"{'N':>4} {'formula':<24} {'impl':<15} {'states':>9} {'edges':>9} "
-              f"{'seconds':>9} {'cost':>8}  note")
+    header = (
+        f"{'N':>4} {'formula':<24} {'impl':<15} {'states':>9} {'edges':>9} "
+        f"{'seconds':>9} {'cost':>8}  note"
+    )
     print(header)
     print("-" * len(header))
     for n in sizes:
@@ -272,8 +310,10 @@ def main(argv: list[str] | None = None) -> None:
                 elif row["impl"] == "spot":
                     note = f"parse {row['parse_seconds']:.3f} s"
                 cost = "-" if row["cost"] is None else f"{row['cost']:.0f}"
-                print(f"{n:>4} {text:<24} {row['impl']:<15} {row['product_states']:>9} "
-                      f"{row['product_edges']:>9} {row['seconds']:>9.4f} {cost:>8}  {note}")
+                print(
+                    f"{n:>4} {text:<24} {row['impl']:<15} {row['product_states']:>9} "
+                    f"{row['product_edges']:>9} {row['seconds']:>9.4f} {cost:>8}  {note}"
+                )
     summary = summarize(rows)
     print("\nexponent of time vs N² (least squares over the sizes run):")
     for impl, per in summary["exponent_vs_N2"].items():

@@ -5,12 +5,12 @@ prints a table and writes ``benchmarks/results/translation.json``.
 
 For each formula family the baseline, measured in the same process, is what the
 Spot adapter did before translation was bounded: Spot's high-effort translation
-(:data:`ltlsyn.spot_adapter.TRANSLATION_OPTIONS`) with no time limit.  So that
+(:data:`ltlsyn.logic.spot.TRANSLATION_OPTIONS`) with no time limit.  So that
 a stall does not stall the benchmark, the baseline runs with a high-effort
 budget of ``--cap`` seconds: a row whose baseline shows ``> cap`` did not
-finish in that time.  Against it, :func:`ltlsyn.spot_adapter.translate_bounded`
+finish in that time.  Against it, :func:`ltlsyn.logic.spot.translate_bounded`
 with the default budget (2 s at high effort in a child process, then low
-effort; formulas of at most :data:`~ltlsyn.spot_adapter.INLINE_NODES` nodes in
+effort; formulas of at most :data:`~ltlsyn.logic.spot.INLINE_NODES` nodes in
 process).  Columns: nodes, the effort and state count of each, wall seconds
 (median of the repeats; wall, not CPU time, since the work happens in child
 processes) and their ratio.  The cache of translations is cleared before each
@@ -32,10 +32,11 @@ from pathlib import Path
 
 import spot
 
-import ltlsyn.spot_adapter as adapter
-from ltlsyn.budget import DEFAULT_BUDGET, Effort, TranslationBudget
-from ltlsyn.isolation import Status, run_isolated
-from ltlsyn.spot_adapter import parse_ltl, translate_bounded
+import ltlsyn.logic.spot.translation as adapter
+from ltlsyn.logic.budget import DEFAULT_BUDGET, Effort, TranslationBudget
+from ltlsyn.logic.isolation import Status, run_isolated
+from ltlsyn.logic.spot.parsing import parse_ltl
+from ltlsyn.logic.spot.translation import translate_bounded
 
 RESULTS = Path(__file__).parent / "results" / "translation.json"
 
@@ -76,7 +77,7 @@ def _timed(text: str, budget: TranslationBudget, repeats: int, *, once_if_low: b
     """Median wall seconds of ``repeats`` uncached translations (one, if it fell back)."""
     seconds, done = [], None
     for _ in range(repeats):
-        adapter._translate_text.cache_clear()
+        adapter.spot_translation.cache_clear()
         start = time.perf_counter()
         done = translate_bounded(text, budget=budget)
         seconds.append(time.perf_counter() - start)
@@ -107,7 +108,7 @@ def inline_sweep(count: int, cap: float) -> dict:
     """Worst high-effort time over random formulas small enough to be translated inline.
 
     Spot's ``randltl`` (no ``X``; two priority settings: many ``F``/``G``, many
-    ``U``/``R``), 6 atoms, tree sizes around :data:`~ltlsyn.spot_adapter.INLINE_NODES`;
+    ``U``/``R``), 6 atoms, tree sizes around :data:`~ltlsyn.logic.spot.INLINE_NODES`;
     kept if at most that many nodes.
     """
     times: list[float] = []

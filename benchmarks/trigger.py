@@ -44,25 +44,24 @@ from typing import Any
 import numpy as np
 import scipy
 
-import ltlsyn.engine as engine_module
-from abstraction.dynamics import paper_example1
-from abstraction.fts import FTS
-from abstraction.laws import paper_example1_law
+import ltlsyn.execution.engine as engine_module
+from abstraction.certify.fts import FTS
+from abstraction.dynamics.function_law import paper_example1_law
+from abstraction.dynamics.systems import paper_example1
 from ltlsyn import pipeline
-from ltlsyn.lyapunov import estimate_constants
-from ltlsyn.model import load_model
-from ltlsyn.planning import plan_problem
-from ltlsyn.problem import problem_from_model
-from ltlsyn.run import periodic_baseline
-from ltlsyn.simulate import simulate, simulate_plan
-from ltlsyn.triggers import (
-    EventFunction,
-    PeriodicTrigger,
+from ltlsyn.execution.baseline import periodic_baseline
+from ltlsyn.execution.linearization import estimate_constants
+from ltlsyn.execution.simulation import simulate, simulate_plan
+from ltlsyn.execution.trigger_design import (
     TriggerDesign,
     delta_trigger,
     kappa_trigger,
     state_difference_trigger,
 )
+from ltlsyn.execution.triggers import EventFunction, PeriodicTrigger
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.model import load_model
+from ltlsyn.planning.stage import plan_problem
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results" / "trigger.json"
@@ -116,7 +115,7 @@ def example2():
     abstraction = pipeline.abstract(problem)
     abstraction_seconds = time.process_time() - start
     start = time.process_time()
-    planning = plan_problem(problem, abstraction.fts, pipeline.automaton(problem))
+    planning = plan_problem(problem, abstraction.fts, pipeline.robust_automaton(problem))
     planning_seconds = time.process_time() - start
     if planning.plan is None:
         raise SystemExit(f"example2 is unrealizable here: {planning.unrealizable}")

@@ -1,9 +1,99 @@
 """ltlsyn: event-triggered controller synthesis under temporal-logic constraints.
 
-The pipeline (see DESIGN.md): formula → ε-robust formula → Büchi automaton (Spot);
-workspace and regions → ε-robust partition → finite transition system with
-certified local feedback laws (:mod:`abstraction`); product and accepting
-lasso → plan; event-triggered execution and monitoring of the result.
+After Maity & Baras, *Event-Triggered Controller Synthesis for Dynamical Systems
+with Temporal Logic Constraints*.  The pipeline (``docs/architecture.md``): formula
+→ ε-robust formula → Büchi automaton (:mod:`ltlsyn.logic`, Spot); workspace and
+regions → ε-robust partition → finite transition system with certified local
+feedback laws (:mod:`abstraction`); product and accepting lasso → plan
+(:mod:`ltlsyn.planning`); event-triggered execution (:mod:`ltlsyn.execution`);
+independent monitoring of the result (:mod:`ltlsyn.monitor`).  Model files,
+reports, exports and figures are :mod:`ltlsyn.io`; the command line
+:mod:`ltlsyn.cli`.
+
+The names here are the ones a user starts from: :func:`load_problem` (or
+:func:`load_model` and :func:`problem_from_model`), :class:`Problem` for problems
+built in Python, :func:`solve` for the whole pipeline, and its stages
+:func:`abstract`, :func:`robust_automaton`, :func:`plan_problem`,
+:func:`execute`, :func:`verify`.
+
+Examples
+--------
+>>> import ltlsyn
+>>> solution = ltlsyn.solve(ltlsyn.load_problem("models/paper_example1.toml"), baseline=False)
+>>> solution.status is ltlsyn.Status.SATISFIED, solution.run.n_events
+(True, 9)
 """
 
+from abstraction.dynamics import (
+    Affine,
+    InputAffine,
+    InputBounds,
+    Unicycle,
+    paper_example1,
+    single_integrator,
+)
+from abstraction.geometry import Ball, Polytope, box
+from ltlsyn.exceptions import LtlsynError, ModelError
+from ltlsyn.io.convert import load_problem, problem_from_model
+from ltlsyn.io.model import Model, load_model
+from ltlsyn.logic.formula import Formula, parse
+from ltlsyn.options import (
+    AbstractionSpec,
+    LimitsSpec,
+    PlannerSpec,
+    SimulationSpec,
+    TriggerSpec,
+)
+from ltlsyn.pipeline import (
+    Abstraction,
+    Solution,
+    Verification,
+    abstract,
+    execute,
+    robust_automaton,
+    solve,
+    verify,
+)
+from ltlsyn.planning.stage import Planning, plan_problem
+from ltlsyn.problem import Problem
+from ltlsyn.status import Status
+
 __version__ = "0.1.0"
+
+__all__ = [
+    "solve",
+    "abstract",
+    "robust_automaton",
+    "plan_problem",
+    "execute",
+    "verify",
+    "load_problem",
+    "load_model",
+    "problem_from_model",
+    "Problem",
+    "Solution",
+    "Abstraction",
+    "Planning",
+    "Verification",
+    "Status",
+    "Model",
+    "Formula",
+    "parse",
+    "Polytope",
+    "box",
+    "Ball",
+    "single_integrator",
+    "Affine",
+    "InputAffine",
+    "InputBounds",
+    "Unicycle",
+    "paper_example1",
+    "AbstractionSpec",
+    "TriggerSpec",
+    "SimulationSpec",
+    "PlannerSpec",
+    "LimitsSpec",
+    "LtlsynError",
+    "ModelError",
+    "__version__",
+]

@@ -1,5 +1,5 @@
 """``python -m ltlsyn``: the same command line as the ``ltlsyn`` script."""
 
-from ltlsyn.cli import main
+from ltlsyn.cli.main import main
 
 raise SystemExit(main())

@@ -16,9 +16,9 @@ A problem with a given global feedback (the paper's Example 1) skips 1 and 3:
 its reference trajectory is checked against φ^ε on the robust regions instead
 (the feedback is verified, not synthesized).
 
-``status`` is ``"satisfied"`` when the monitored word satisfies φ and the tube
-held, ``"violated"`` otherwise, ``"unrealizable"`` when no plan exists on this
-abstraction.  It comes from the monitor, not from the plan.
+``status`` (a :class:`~ltlsyn.status.Status`) is ``SATISFIED`` when the monitored
+word satisfies φ and the tube held, ``VIOLATED`` otherwise, ``UNREALIZABLE`` when no
+plan exists on this abstraction.  It comes from the monitor, not from the plan.
 """
 
 from __future__ import annotations
@@ -30,27 +30,32 @@ from typing import Any
 
 import numpy as np
 
+from abstraction.certify.fts import FTS
+from abstraction.certify.transitions import build_fts
 from abstraction.exceptions import PartitionLimitError
-from abstraction.fts import FTS
-from abstraction.partition import Partition, partition
-from abstraction.regions import Polytope
-from abstraction.transitions import build_fts
-from ltlsyn.automaton import BuchiAutomaton
-from ltlsyn.delays import ConstantDelay, UniformDelay
+from abstraction.geometry.polytopes import Polytope
+from abstraction.partition.construction import build_partition
+from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import ResourceLimitError, SimulationError
+from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
+from ltlsyn.execution.delays import ConstantDelay, UniformDelay
+from ltlsyn.execution.engine import SimulationOptions
+from ltlsyn.execution.runs import Run
+from ltlsyn.execution.simulation import simulate, simulate_plan
+from ltlsyn.execution.trigger_design import TriggerDesign
+from ltlsyn.logic.automaton import BuchiAutomaton
+from ltlsyn.logic.spot.decisions import accepts_word
+from ltlsyn.logic.spot.translation import translate
 from ltlsyn.monitor import Timeline, membership, speed_bound, timeline
 from ltlsyn.problem import Problem
-from ltlsyn.run import PeriodicBaseline, Run, periodic_baseline
-from ltlsyn.simulate import SimulationOptions, simulate, simulate_plan
-from ltlsyn.spot_adapter import accepts_word, translate
-from ltlsyn.triggers import TriggerDesign
+from ltlsyn.status import Status
 
 __all__ = [
     "Abstraction",
     "Verification",
     "Solution",
     "abstract",
-    "automaton",
+    "robust_automaton",
     "execute",
     "verify",
     "solve",
@@ -112,7 +117,7 @@ def abstract(problem: Problem) -> Abstraction:
     regions = problem.robust_regions()
     size = problem.abstraction.max_cell_size or default_cell_size(problem.workspace)
     try:
-        part = partition(
+        part = build_partition(
             workspace, regions, max_cell_size=size, max_cells=problem.abstraction.max_cells
         )
     except PartitionLimitError as exc:
@@ -131,7 +136,7 @@ def abstract(problem: Problem) -> Abstraction:
     )
 
 
-def automaton(problem: Problem) -> BuchiAutomaton:
+def robust_automaton(problem: Problem) -> BuchiAutomaton:
     """The state-based Büchi automaton of φ^ε (stage 2)."""
     return translate(problem.robust)
 
@@ -141,7 +146,7 @@ def trigger_design(problem: Problem) -> TriggerDesign:
     spec = problem.trigger
     constants = spec.constants
     if isinstance(constants, tuple):
-        from ltlsyn.lyapunov import LyapunovConstants
+        from ltlsyn.execution.lyapunov import LyapunovConstants
 
         constants = LyapunovConstants(
             c1=constants[0], c2=constants[1], c3=constants[2], c4=constants[3], source="user"
@@ -317,7 +322,7 @@ class Solution:
     Attributes
     ----------
     problem : Problem
-    status : {"satisfied", "violated", "unrealizable"}
+    status : Status
     abstraction : Abstraction or None
         None for a given global feedback.
     aut : BuchiAutomaton
@@ -332,7 +337,7 @@ class Solution:
     """
 
     problem: Problem
-    status: str
+    status: Status
     aut: BuchiAutomaton
     abstraction: Abstraction | None = None
     planning: Any = None
@@ -381,11 +386,11 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         _check_time(problem, start, name)
         return out
 
-    aut = stage("automaton", lambda: automaton(problem))
+    aut = stage("automaton", lambda: robust_automaton(problem))
     abstraction = planning = None
     lap_start = None
     if problem.feedback is None:
-        from ltlsyn.planning import plan_problem
+        from ltlsyn.planning.stage import plan_problem
 
         abstraction = stage("abstraction", lambda: abstract(problem))
         planning = stage("planning", lambda: plan_problem(problem, abstraction.fts, aut))
@@ -393,7 +398,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
             timings["total"] = time.perf_counter() - start
             return Solution(
                 problem=problem,
-                status="unrealizable",
+                status=Status.UNREALIZABLE,
                 aut=aut,
                 abstraction=abstraction,
                 planning=planning,
@@ -414,7 +419,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
 
         base = stage("periodic_baseline", lambda: periodic_baseline(run, rerun))
     timings["total"] = time.perf_counter() - start
-    status = "satisfied" if verification.ok else "violated"
+    status = Status.SATISFIED if verification.ok else Status.VIOLATED
     return Solution(
         problem=problem,
         status=status,

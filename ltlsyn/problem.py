@@ -3,8 +3,9 @@
 A :class:`Problem` holds the parsed formula and its ε-robust version, the
 workspace and the ORIGINAL regions (balls stay balls: the monitor reads them
 exactly), the dynamics, the initial state, an optional given global feedback
-(the paper's Example 1), and the options of the later stages.  Build one from a
-model file with :func:`problem_from_model`, or directly from objects.
+(the paper's Example 1), and the options of the later stages
+(:mod:`ltlsyn.options`).  Build one from a model file with
+:func:`ltlsyn.io.problem_from_model`, or directly from objects.
 
 The robustness margin.  The plan guarantees the reference trajectory keeps the
 robust labels; the event trigger keeps the event-triggered trajectory within
@@ -24,29 +25,26 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 
-from abstraction.bounds import InputBounds
-from abstraction.dynamics import Affine, InputAffine, Unicycle, single_integrator
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics, Unicycle
 from abstraction.exceptions import AbstractionError
-from abstraction.function_law import FunctionLaw
-from abstraction.regions import Ball, Polytope, box, chebyshev_radius, contract, expand
-from ltlsyn.exceptions import AtomNameCollisionError, LtlsynError, ModelError
-from ltlsyn.expr import compile_vector, derivative, variables
-from ltlsyn.formula import Formula, parse
-from ltlsyn.model import (
+from abstraction.geometry.polytopes import Polytope
+from abstraction.geometry.regions import Ball, chebyshev_radius, contract, expand
+from ltlsyn.exceptions import AtomNameCollisionError, ModelError
+from ltlsyn.logic.formula import Formula
+from ltlsyn.logic.robust import AtomKind, RobustFormula, robustify
+from ltlsyn.logic.spot.parsing import initially_false_atoms
+from ltlsyn.options import (
     AbstractionSpec,
-    DynamicsSpec,
     LimitsSpec,
-    Model,
     PlannerSpec,
-    RegionSpec,
     SimulationSpec,
     TriggerSpec,
 )
-from ltlsyn.robust import AtomKind, RobustFormula, robustify
-from ltlsyn.spot_adapter import initially_false_atoms
 
-__all__ = ["Problem", "problem_from_model", "region_from_spec", "dynamics_from_spec"]
+__all__ = ["Problem", "Region"]
 
+#: A region of a problem: a polytope, or a ball (kept exact for the monitor).
 Region = Polytope | Ball
 
 
@@ -92,9 +90,9 @@ class Problem:
     eps: float
     workspace: Polytope
     regions: Mapping[str, Region]
-    dyn: Any
+    dyn: Dynamics
     x0: np.ndarray
-    feedback: Any = None
+    feedback: Law | None = None
     abstraction: AbstractionSpec = field(default_factory=AbstractionSpec)
     trigger: TriggerSpec = field(default_factory=TriggerSpec)
     simulation: SimulationSpec = field(default_factory=SimulationSpec)
@@ -271,136 +269,3 @@ def _inside(region: Region, x: np.ndarray) -> bool:
     if isinstance(region, Ball):
         return bool(np.linalg.norm(x - np.asarray(region.centre)) <= region.radius)
     return bool(region.contains(x))
-
-
-def region_from_spec(spec: RegionSpec, *, file: str | None = None) -> Region:
-    """The region object of a model's region entry (a ball stays a :class:`Ball`)."""
-    try:
-        if spec.kind == "ball":
-            return Ball(centre=spec.center, radius=spec.radius)
-        if spec.kind == "box":
-            return box(spec.bounds)
-        return Polytope(A=spec.A, b=spec.b)
-    except AbstractionError as exc:
-        where = f"{file}: key '{spec.key}'" if file else f"key '{spec.key}'"
-        raise ModelError(f"{where}: {exc}", file=file, key=spec.key) from None
-
-
-def _expression_dynamics(spec: DynamicsSpec) -> InputAffine:
-    """Input-affine dynamics from parsed expressions, with symbolic Jacobians."""
-    n, m = spec.n, spec.m
-    names = [f"x{i + 1}" for i in range(n)]
-    cols = [e for col in spec.f for e in col]  # spec.f[i][j]: component j of f_i
-    f0 = compile_vector(spec.f0, n_states=n)
-    fcols = compile_vector(cols, n_states=n)
-    jf0 = compile_vector([derivative(e, v) for e in spec.f0 for v in names], n_states=n)
-    jf = compile_vector([derivative(e, v) for e in cols for v in names], n_states=n)
-    uses_t = any("t" in variables(e) for e in (*spec.f0, *cols))
-    return InputAffine(
-        n=n,
-        m=m,
-        drift=f0,
-        input_field=lambda t, x: fcols(t, x).reshape(m, n).T,
-        drift_jacobian=lambda t, x: jf0(t, x).reshape(n, n),
-        input_jacobian=lambda t, x: jf(t, x).reshape(m, n, n),
-        time_invariant=not uses_t,
-        name="input-affine (model expressions)",
-    )
-
-
-def _expression_feedback(spec: DynamicsSpec, lo: Any, hi: Any) -> FunctionLaw:
-    """The given global feedback γ(x) from parsed expressions, with its symbolic Jacobian.
-
-    Its Lipschitz constants are estimated on the box ``[lo, hi]`` (the workspace's).
-    """
-    n, m = spec.n, spec.m
-    names = [f"x{i + 1}" for i in range(n)]
-    g = compile_vector(spec.feedback, n_states=n)
-    jg = compile_vector([derivative(e, v) for e in spec.feedback for v in names], n_states=n)
-    return FunctionLaw(
-        function=lambda x: g(0.0, x),
-        jacobian_function=lambda x: jg(0.0, x).reshape(m, n),
-        n=n,
-        m=m,
-        lo=lo,
-        hi=hi,
-        vectorized=True,
-        name="feedback (model expressions)",
-    )
-
-
-def dynamics_from_spec(spec: DynamicsSpec) -> Any:
-    """The dynamics object of a model's ``[dynamics]`` table (without the feedback)."""
-    if spec.kind == "single_integrator":
-        return single_integrator(spec.n, spec.u_max)
-    if spec.kind == "unicycle":
-        return Unicycle(lookahead=spec.lookahead, v_max=spec.v_max, omega_max=spec.omega_max)
-    if spec.kind == "affine":
-        if spec.u_box is not None:
-            lo, hi = zip(*spec.u_box, strict=True)
-            bounds = InputBounds.box(list(lo), list(hi))
-        else:
-            bounds = InputBounds(H=spec.u_polytope_A, h=spec.u_polytope_b)
-        return Affine(A=spec.A, B=spec.B, c=spec.c, input_bounds=bounds)
-    return _expression_dynamics(spec)
-
-
-def problem_from_model(model: Model) -> Problem:
-    """Build the :class:`Problem` of a validated model, with its geometric checks.
-
-    Raises
-    ------
-    ModelError
-        Any problem found, naming the file and the key.
-
-    Examples
-    --------
-    >>> from ltlsyn.model import load_model
-    >>> p = problem_from_model(load_model("models/paper_example1.toml"))
-    >>> p.robust.text, p.feedback is not None
-    ('FGr1_in', True)
-    """
-    file = model.file
-
-    def err(key: str, message: str) -> ModelError:
-        where = f"{file}: key '{key}'" if file else f"key '{key}'"
-        return ModelError(f"{where}: {message}", file=file, key=key)
-
-    workspace = region_from_spec(model.workspace, file=file)
-    regions = {r.name: region_from_spec(r, file=file) for r in model.regions}
-    try:
-        formula = parse(model.formula, regions=regions)
-    except LtlsynError as exc:
-        raise err("spec.formula", str(exc)) from None
-    feedback = None
-    try:
-        dyn = dynamics_from_spec(model.dynamics)
-        if model.dynamics.kind == "input_affine":
-            if model.dynamics.feedback is None:
-                raise err(
-                    "dynamics.feedback",
-                    "input_affine dynamics need a global feedback (feedback = [...]); "
-                    "synthesis by partition handles single_integrator, affine and unicycle",
-                )
-            lo, hi = workspace.bbox.T
-            feedback = _expression_feedback(model.dynamics, lo, hi)
-    except AbstractionError as exc:
-        raise err("dynamics", str(exc)) from None
-    problem = Problem(
-        name=model.name,
-        formula=formula,
-        eps=model.epsilon,
-        workspace=workspace,
-        regions=regions,
-        dyn=dyn,
-        x0=model.initial_state,
-        feedback=feedback,
-        abstraction=model.abstraction,
-        trigger=model.trigger,
-        simulation=model.simulation,
-        planner=model.planner,
-        limits=model.limits,
-        source=file,
-    )
-    problem.check_geometry()
-    return problem

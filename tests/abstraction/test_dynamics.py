@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from abstraction.bounds import InputBounds, LipschitzBounds, central_difference_jacobian
-from abstraction.dynamics import (
+from abstraction.dynamics.bounds import InputBounds, LipschitzBounds, central_difference_jacobian
+from abstraction.dynamics.systems import (
     Affine,
     Dynamics,
     InputAffine,

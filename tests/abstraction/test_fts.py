@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from abstraction.certify.fts import FTS, fts_to_dot
 from abstraction.exceptions import GeometryError
-from abstraction.fts import FTS, fts_to_dot
 
 
 @st.composite

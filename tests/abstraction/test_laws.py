@@ -6,18 +6,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from abstraction.dynamics import Unicycle
-from abstraction.exceptions import LawError
-from abstraction.laws import (
+from abstraction.dynamics.function_law import FunctionLaw, paper_example1_law
+from abstraction.dynamics.laws import (
     AffineLaw,
-    FunctionLaw,
     Law,
     UnicycleLaw,
     affine_laws,
     interpolation_coefficients,
-    paper_example1_law,
     unicycle_laws,
 )
+from abstraction.dynamics.systems import Unicycle
+from abstraction.exceptions import LawError
 
 seeds = st.integers(0, 2**32 - 1)
 dims = st.sampled_from([2, 3])

@@ -25,8 +25,11 @@ from abstraction.exceptions import (
     GeometryError,
     PartitionLimitError,
 )
-from abstraction.partition import Partition, check_conforming, partition
-from abstraction.regions import Ball, Polytope, box, contract, expand
+from abstraction.geometry.polytopes import Polytope, box
+from abstraction.geometry.regions import Ball, contract, expand
+from abstraction.partition.conformity import check_conforming
+from abstraction.partition.construction import build_partition
+from abstraction.partition.simplicial import Partition
 
 # --------------------------------------------------------------------------- scenes
 
@@ -49,8 +52,9 @@ def scene_2d() -> tuple[Polytope, dict[str, Polytope]]:
 
 def scene_3d() -> tuple[Polytope, dict[str, Polytope]]:
     workspace = box([[0, 3], [0, 3], [0, 3]])
-    hull = Polytope.from_vertices([[1, 1, 1], [2.2, 1.1, 0.9], [1.2, 2.3, 1.2], [1.1, 1.2, 2.4],
-                                   [2, 2, 2]])
+    hull = Polytope.from_vertices(
+        [[1, 1, 1], [2.2, 1.1, 0.9], [1.2, 2.3, 1.2], [1.1, 1.2, 2.4], [2, 2, 2]]
+    )
     regions = {
         "box_in": box([[0.4, 1.3], [1.7, 2.6], [0.2, 1.1]]),
         "hull_in": contract(hull, 0.05),
@@ -84,7 +88,7 @@ def facet_map(part: Partition) -> dict[tuple[int, ...], list[tuple[int, int]]]:
     faces: dict[tuple[int, ...], list[tuple[int, int]]] = defaultdict(list)
     for c, simplex in enumerate(part.simplices.tolist()):
         for i in range(len(simplex)):
-            faces[tuple(sorted(simplex[:i] + simplex[i + 1:]))].append((c, i))
+            faces[tuple(sorted(simplex[:i] + simplex[i + 1 :]))].append((c, i))
     return faces
 
 
@@ -111,8 +115,9 @@ def assert_conforming(part: Partition, workspace: Polytope) -> None:
 def barycentric_all(part: Partition, x: np.ndarray) -> np.ndarray:
     """Barycentric coordinates of one point in every cell, shape (C, n+1), by direct solves."""
     corners = part.points[part.simplices]
-    system = np.concatenate([np.transpose(corners, (0, 2, 1)),
-                             np.ones((part.n_cells, 1, part.n + 1))], axis=1)
+    system = np.concatenate(
+        [np.transpose(corners, (0, 2, 1)), np.ones((part.n_cells, 1, part.n + 1))], axis=1
+    )
     rhs = np.broadcast_to(np.append(x, 1.0), (part.n_cells, part.n + 1))
     return np.linalg.solve(system, rhs[..., None])[..., 0]
 
@@ -122,16 +127,28 @@ def interiors_meet(cell: np.ndarray, region: Polytope) -> bool:
     k = len(cell)
     cost = np.zeros(k + 1)
     cost[-1] = -1.0
-    a_ub = np.vstack([np.hstack([-np.eye(k), np.ones((k, 1))]),
-                      np.hstack([region.A @ cell.T, np.ones((len(region.A), 1))])])
+    a_ub = np.vstack(
+        [
+            np.hstack([-np.eye(k), np.ones((k, 1))]),
+            np.hstack([region.A @ cell.T, np.ones((len(region.A), 1))]),
+        ]
+    )
     b_ub = np.concatenate([np.zeros(k), region.b])
-    res = linprog(cost, A_ub=a_ub, b_ub=b_ub, A_eq=np.append(np.ones(k), 0.0)[None],
-                  b_eq=[1.0], bounds=[(None, None)] * k + [(None, 1.0)], method="highs")
+    res = linprog(
+        cost,
+        A_ub=a_ub,
+        b_ub=b_ub,
+        A_eq=np.append(np.ones(k), 0.0)[None],
+        b_eq=[1.0],
+        bounds=[(None, None)] * k + [(None, 1.0)],
+        method="highs",
+    )
     return bool(res.status == 0 and -res.fun > 1e-7)
 
 
-def assert_labels_exact(part: Partition, regions: dict[str, Polytope], tol: float,
-                        *, use_lp: bool = True) -> None:
+def assert_labels_exact(
+    part: Partition, regions: dict[str, Polytope], tol: float, *, use_lp: bool = True
+) -> None:
     corners = part.points[part.simplices]
     centres = corners.mean(axis=1)
     for name, region in regions.items():
@@ -142,8 +159,10 @@ def assert_labels_exact(part: Partition, regions: dict[str, Polytope], tol: floa
         assert region.contains(centres[labelled], tol=tol).all()
         assert not region.contains(centres[~labelled], tol=-tol).any()
         separated = (dist.min(axis=1) >= -tol).any(axis=1)
-        far = ((corners.min(axis=1) > region.bbox[:, 1] + tol)
-               | (corners.max(axis=1) < region.bbox[:, 0] - tol)).any(axis=1)
+        far = (
+            (corners.min(axis=1) > region.bbox[:, 1] + tol)
+            | (corners.max(axis=1) < region.bbox[:, 0] - tol)
+        ).any(axis=1)
         unclear = np.flatnonzero(~labelled & ~separated & ~far)
         if use_lp:
             for c in unclear:
@@ -170,11 +189,13 @@ def built(request: pytest.FixtureRequest) -> tuple[Partition, Polytope, dict, fl
     make, size = SCENES[request.param]
     if make is None:
         workspace = pentagon()
-        regions = {"tri": Polytope.from_vertices([[4, 4], [7, 4.5], [5, 7]]),
-                   "out": box([[0.0, 2.0], [0.0, 2.0]])}
+        regions = {
+            "tri": Polytope.from_vertices([[4, 4], [7, 4.5], [5, 7]]),
+            "out": box([[0.0, 2.0], [0.0, 2.0]]),
+        }
     else:
         workspace, regions = make()
-    return partition(workspace, regions, max_cell_size=size), workspace, regions, size
+    return build_partition(workspace, regions, max_cell_size=size), workspace, regions, size
 
 
 def test_cells_cover_the_workspace_by_volume(built: tuple) -> None:
@@ -231,8 +252,7 @@ def test_locate_finds_the_lowest_containing_cell(built: tuple) -> None:
     # points on shared facets: midpoints of some interior facets
     cells, local = np.nonzero(part.neighbours >= 0)
     picks = np.random.default_rng(3).choice(len(cells), size=20, replace=False)
-    mids = np.array([part.facet_vertices(int(cells[p]), int(local[p])).mean(axis=0)
-                     for p in picks])
+    mids = np.array([part.facet_vertices(int(cells[p]), int(local[p])).mean(axis=0) for p in picks])
     pts = np.vstack([pts, mids, part.points[:10]])
     found = part.locate(pts)
     for x, cell in zip(pts, found, strict=True):
@@ -255,7 +275,7 @@ def test_cells_with_matches_the_labels(built: tuple) -> None:
 
 def test_partition_is_deterministic(built: tuple) -> None:
     part, workspace, regions, size = built
-    again = partition(workspace, regions, max_cell_size=size)
+    again = build_partition(workspace, regions, max_cell_size=size)
     np.testing.assert_array_equal(part.points, again.points)
     np.testing.assert_array_equal(part.simplices, again.simplices)
     assert part.labels == again.labels
@@ -286,7 +306,7 @@ def test_arrays_are_read_only(built: tuple) -> None:
 )
 def test_special_region_layouts(regions: dict[str, Polytope]) -> None:
     workspace = box([[0, 8], [0, 8]])
-    part = partition(workspace, regions, max_cell_size=1.0)
+    part = build_partition(workspace, regions, max_cell_size=1.0)
     assert cell_volumes(part).sum() == pytest.approx(64.0, rel=1e-9)
     assert_conforming(part, workspace)
     assert_labels_exact(part, regions, 10 * workspace.tol)
@@ -301,11 +321,12 @@ def test_special_region_layouts(regions: dict[str, Polytope]) -> None:
 def test_four_dimensional_boxes() -> None:
     workspace = box([[0, 2]] * 4)
     regions = {"r": box([[0.3, 1.2], [0.5, 2.0], [0.0, 0.7], [1.1, 1.9]])}
-    part = partition(workspace, regions, max_cell_size=1.0)
+    part = build_partition(workspace, regions, max_cell_size=1.0)
     assert cell_volumes(part).sum() == pytest.approx(16.0, rel=1e-9)
     assert_conforming(part, workspace)
-    assert part.volumes[part.cells_with("r")].sum() == pytest.approx(0.9 * 1.5 * 0.7 * 0.8,
-                                                                      rel=1e-9)
+    assert part.volumes[part.cells_with("r")].sum() == pytest.approx(
+        0.9 * 1.5 * 0.7 * 0.8, rel=1e-9
+    )
 
 
 # --------------------------------------------------------------------------- random instances
@@ -316,13 +337,13 @@ def random_region(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> P
     n = lo.size
     centre = rng.uniform(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))
     spread = rng.uniform(0.1, 0.4) * (hi - lo).min()
-    return Polytope.from_vertices(centre + spread * rng.normal(size=(int(rng.integers(n + 1, 10)),
-                                                                     n)))
+    return Polytope.from_vertices(
+        centre + spread * rng.normal(size=(int(rng.integers(n + 1, 10)), n))
+    )
 
 
 @settings(max_examples=150)
-@given(seed=st.integers(0, 2**32 - 1), n=st.sampled_from([2, 2, 3]),
-       fraction=st.floats(0.15, 0.45))
+@given(seed=st.integers(0, 2**32 - 1), n=st.sampled_from([2, 2, 3]), fraction=st.floats(0.15, 0.45))
 def test_random_instances(seed: int, n: int, fraction: float) -> None:
     rng = np.random.default_rng(seed)
     if rng.uniform() < 0.5:
@@ -337,36 +358,47 @@ def test_random_instances(seed: int, n: int, fraction: float) -> None:
         assume(region.chebyshev_radius > 0.02 * (hi - lo).min())
         regions[f"r{k}"] = region
     size = fraction * float((hi - lo).min())
-    part = partition(workspace, regions, max_cell_size=size, max_cells=200_000)
+    part = build_partition(workspace, regions, max_cell_size=size, max_cells=200_000)
     expected = workspace.volume if n == 3 else polygon_area(workspace.vertices)
     assert cell_volumes(part).sum() == pytest.approx(expected, rel=1e-9)
     assert_conforming(part, workspace)
     assert_labels_exact(part, regions, 10 * workspace.tol, use_lp=n == 2)
     assert (np.ptp(part.points[part.simplices], axis=1) <= size + 1e-12).all()
     for name, region in regions.items():  # label volume = volume of region ∩ workspace
-        clipped = Polytope(A=np.vstack([region.A, workspace.A]),
-                           b=np.concatenate([region.b, workspace.b])) if _meet(
-            region, workspace) else None
+        clipped = (
+            Polytope(
+                A=np.vstack([region.A, workspace.A]), b=np.concatenate([region.b, workspace.b])
+            )
+            if _meet(region, workspace)
+            else None
+        )
         got = part.volumes[part.cells_with(name)].sum()
-        assert got == pytest.approx(0.0 if clipped is None else clipped.volume, rel=1e-8,
-                                    abs=1e-9)
+        assert got == pytest.approx(0.0 if clipped is None else clipped.volume, rel=1e-8, abs=1e-9)
 
 
 def test_tiny_features_give_a_clear_error_or_a_valid_mesh() -> None:
     # a 3-D hull with two vertices 1e-5 apart, far below the cell size
-    pts = np.array([[1, 1, 1], [2, 1.1, 0.9], [1.2, 2, 1.1], [1.1, 1.2, 2], [2, 2, 2],
-                    [2, 2 + 1e-5, 2 - 1e-5], [1.5, 0.8, 1.6]])
+    pts = np.array(
+        [
+            [1, 1, 1],
+            [2, 1.1, 0.9],
+            [1.2, 2, 1.1],
+            [1.1, 1.2, 2],
+            [2, 2, 2],
+            [2, 2 + 1e-5, 2 - 1e-5],
+            [1.5, 0.8, 1.6],
+        ]
+    )
     region = Polytope.from_vertices(pts)
     workspace = box([[0, 3]] * 3)
     try:
-        part = partition(workspace, {"r": region}, max_cell_size=0.8)
+        part = build_partition(workspace, {"r": region}, max_cell_size=0.8)
     except GeometryError as exc:
         assert "numerically flat cell" in str(exc) and "max_cell_size" in str(exc)
     else:
         assert cell_volumes(part).sum() == pytest.approx(27.0, rel=1e-9)
         assert_conforming(part, workspace)
-        assert part.volumes[part.cells_with("r")].sum() == pytest.approx(region.volume,
-                                                                          rel=1e-8)
+        assert part.volumes[part.cells_with("r")].sum() == pytest.approx(region.volume, rel=1e-8)
 
 
 def _meet(a: Polytope, b: Polytope) -> bool:
@@ -382,19 +414,28 @@ def _meet(a: Polytope, b: Polytope) -> bool:
 
 def test_cell_limit_names_the_parameters() -> None:
     with pytest.raises(PartitionLimitError, match=r"max_cells=100.*max_cell_size \(now 0\.1\)"):
-        partition(box([[0, 10], [0, 10]]), {}, max_cell_size=0.1, max_cells=100)
-    grid_only = partition(box([[0, 4], [0, 4]]), {}, max_cell_size=0.5).n_cells
+        build_partition(box([[0, 10], [0, 10]]), {}, max_cell_size=0.1, max_cells=100)
+    grid_only = build_partition(box([[0, 4], [0, 4]]), {}, max_cell_size=0.5).n_cells
     with pytest.raises(PartitionLimitError, match=f"region 'r' gave .* max_cells={grid_only}"):
-        partition(box([[0, 4], [0, 4]]), {"r": expand(Ball(centre=[2, 2], radius=1), 0.1)},
-                  max_cell_size=0.5, max_cells=grid_only)
+        build_partition(
+            box([[0, 4], [0, 4]]),
+            {"r": expand(Ball(centre=[2, 2], radius=1), 0.1)},
+            max_cell_size=0.5,
+            max_cells=grid_only,
+        )
 
 
 @pytest.mark.parametrize(
     ("workspace", "regions", "kwargs", "error", "match"),
     [
         (box([[0, 1], [0, 1]]), {"r": box([[0, 1]] * 3)}, {}, DimensionError, "'r' is 3-D"),
-        (box([[0, 1], [0, 1]]), {"r": Ball(centre=[0.5, 0.5], radius=0.2)}, {}, GeometryError,
-         "is a Ball"),
+        (
+            box([[0, 1], [0, 1]]),
+            {"r": Ball(centre=[0.5, 0.5], radius=0.2)},
+            {},
+            GeometryError,
+            "is a Ball",
+        ),
         (box([[0, 1], [0, 1]]), [box([[0, 1], [0, 1]])], {}, GeometryError, "mapping"),
         (box([[0, 1], [0, 1]]), {3: box([[0, 1], [0, 1]])}, {}, GeometryError, "not a string"),
         (Ball(centre=[0, 0], radius=1), {}, {}, GeometryError, "workspace is a Ball"),
@@ -405,15 +446,20 @@ def test_cell_limit_names_the_parameters() -> None:
         (box([[0, 1], [0, 1]]), {}, {"max_cells": True}, GeometryError, "max_cells=True"),
     ],
 )
-def test_bad_partition_input(workspace: object, regions: object, kwargs: dict, error: type,
-                             match: str) -> None:
+def test_bad_partition_input(
+    workspace: object, regions: object, kwargs: dict, error: type, match: str
+) -> None:
     options = {"max_cell_size": 0.5, **kwargs}
     with pytest.raises(error, match=match):
-        partition(workspace, regions, **options)
+        build_partition(workspace, regions, **options)
 
 
-SQUARE = {"points": [[0, 0], [1, 0], [0, 1], [1, 1]], "simplices": [[0, 1, 2], [1, 3, 2]],
-          "labels": [set(), set()], "region_names": []}
+SQUARE = {
+    "points": [[0, 0], [1, 0], [0, 1], [1, 1]],
+    "simplices": [[0, 1, 2], [1, 3, 2]],
+    "labels": [set(), set()],
+    "region_names": [],
+}
 
 
 @pytest.mark.parametrize(
@@ -425,8 +471,11 @@ SQUARE = {"points": [[0, 0], [1, 0], [0, 1], [1, 1]], "simplices": [[0, 1, 2], [
         ({"simplices": [[0, 1, 7], [1, 3, 2]]}, GeometryError, "outside 0..3"),
         ({"simplices": [[0.5, 1, 2], [1, 3, 2]]}, GeometryError, "integer"),
         ({"points": [[0, 0], [1, 0], [2, 0], [1, 1]]}, GeometryError, "cell 0 .* degenerate"),
-        ({"simplices": [[0, 1, 2], [1, 3, 2], [2, 1, 3]], "labels": [set()] * 3}, GeometryError,
-         "share the facet"),
+        (
+            {"simplices": [[0, 1, 2], [1, 3, 2], [2, 1, 3]], "labels": [set()] * 3},
+            GeometryError,
+            "share the facet",
+        ),
         ({"labels": [{"a"}, set()]}, GeometryError, "names \\['a'\\]"),
         ({"labels": [set()]}, GeometryError, "1 labels for 2 cells"),
         ({"region_names": ["a", "a"]}, GeometryError, "distinct"),
@@ -440,25 +489,35 @@ def test_bad_partition_data(changes: dict, error: type, match: str) -> None:
 def test_check_conforming_reports_hanging_vertices_and_folds() -> None:
     # the unit square: one triangle on the left, two on the right meeting at (0.5, 0.5),
     # a vertex hanging on the left triangle's hypotenuse
-    hanging = Partition(points=[[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]],
-                        simplices=[[0, 1, 2], [1, 3, 4], [4, 3, 2]], labels=[set()] * 3,
-                        region_names=[])
+    hanging = Partition(
+        points=[[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]],
+        simplices=[[0, 1, 2], [1, 3, 4], [4, 3, 2]],
+        labels=[set()] * 3,
+        region_names=[],
+    )
     report = check_conforming(hanging, box([[0, 1], [0, 1]]))
     assert not report.ok and len(report.stray_boundary_facets) == 3
     assert report.volume_gap == pytest.approx(0.0, abs=1e-12)
-    folded = Partition(points=[[0, 0], [1, 0], [0, 1], [0.8, 0.8]],
-                       simplices=[[0, 1, 2], [1, 2, 3]], labels=[set()] * 2, region_names=[])
+    folded = Partition(
+        points=[[0, 0], [1, 0], [0, 1], [0.8, 0.8]],
+        simplices=[[0, 1, 2], [1, 2, 3]],
+        labels=[set()] * 2,
+        region_names=[],
+    )
     assert folded.neighbours.tolist() == [[1, -1, -1], [-1, -1, 0]]
-    folded_on_itself = Partition(points=[[0, 0], [1, 0], [0, 1], [0.2, 0.2]],
-                                 simplices=[[0, 1, 2], [1, 2, 3]], labels=[set()] * 2,
-                                 region_names=[])
+    folded_on_itself = Partition(
+        points=[[0, 0], [1, 0], [0, 1], [0.2, 0.2]],
+        simplices=[[0, 1, 2], [1, 2, 3]],
+        labels=[set()] * 2,
+        region_names=[],
+    )
     assert len(check_conforming(folded_on_itself).folded_facets) == 2
     assert check_conforming(folded).folded_facets.size == 0
 
 
 def test_region_names_keep_mapping_order_and_labels_are_shared_sets() -> None:
     workspace, regions = scene_2d()
-    part = partition(workspace, dict(reversed(list(regions.items()))), max_cell_size=1.5)
+    part = build_partition(workspace, dict(reversed(list(regions.items()))), max_cell_size=1.5)
     assert part.region_names == tuple(reversed(list(regions)))
     by_value = {}
     for lab in part.labels:

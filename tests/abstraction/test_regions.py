@@ -23,7 +23,8 @@ from abstraction.exceptions import (
     GeometryError,
     UnboundedRegionError,
 )
-from abstraction.regions import Ball, Polytope, box, chebyshev_radius, contract, expand
+from abstraction.geometry.polytopes import Polytope, box
+from abstraction.geometry.regions import Ball, chebyshev_radius, contract, expand
 
 # --------------------------------------------------------------------------- helpers
 
@@ -37,8 +38,9 @@ def random_hrep(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
     scale = rng.uniform(0.2, 5.0, size=k)
     box_rows = np.vstack([np.eye(n), -np.eye(n)])
     box_b = rng.uniform(0.8, 2.0, size=2 * n)
-    A = np.vstack([normals / np.linalg.norm(normals, axis=1, keepdims=True) * scale[:, None],
-                   box_rows])
+    A = np.vstack(
+        [normals / np.linalg.norm(normals, axis=1, keepdims=True) * scale[:, None], box_rows]
+    )
     b = np.concatenate([offsets * scale, box_b])
     return A, b
 
@@ -377,8 +379,7 @@ def test_ball_approximations_are_sound(n: int, sides: int) -> None:
     ball = Ball(centre=np.arange(n, dtype=float), radius=1.7)
     inner, outer = ball.inscribed(sides), ball.circumscribed(sides)
     # inscribed: every vertex on the sphere, so the hull lies in the ball
-    np.testing.assert_allclose(np.linalg.norm(inner.vertices - ball.centre, axis=1), 1.7,
-                               rtol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(inner.vertices - ball.centre, axis=1), 1.7, rtol=1e-9)
     # circumscribed: every facet supports the ball, so the ball lies inside
     np.testing.assert_allclose(outer.b - outer.A @ ball.centre, 1.7, rtol=1e-9)
     assert outer.contains(ball.centre + 1.7 * sphere_directions(n, 500), tol=1e-9).all()
@@ -419,10 +420,16 @@ def test_the_distance_helper_agrees_with_a_numerical_projection(n: int) -> None:
     from scipy.optimize import minimize
 
     region = random_hull(3, n)
-    pts = np.random.default_rng(1).uniform(region.bbox[:, 0] - 1, region.bbox[:, 1] + 1,
-                                           size=(15, n))
+    pts = np.random.default_rng(1).uniform(
+        region.bbox[:, 0] - 1, region.bbox[:, 1] + 1, size=(15, n)
+    )
     cons = {"type": "ineq", "fun": lambda y: region.b - region.A @ y}
     for x, dist in zip(pts, distances_to(region, pts), strict=True):
-        res = minimize(lambda y, x=x: float(np.sum((y - x) ** 2)), region.chebyshev_centre,
-                       constraints=[cons], method="SLSQP", options={"ftol": 1e-14})
+        res = minimize(
+            lambda y, x=x: float(np.sum((y - x) ** 2)),
+            region.chebyshev_centre,
+            constraints=[cons],
+            method="SLSQP",
+            options={"ftol": 1e-14},
+        )
         assert dist == pytest.approx(math.sqrt(res.fun), abs=1e-5)

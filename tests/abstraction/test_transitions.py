@@ -14,12 +14,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from abstraction.bounds import InputBounds
-from abstraction.dynamics import Affine, InputAffine, Unicycle, single_integrator
+from abstraction.certify.transitions import build_fts, certify_transitions
+from abstraction.dynamics.bounds import InputBounds
+from abstraction.dynamics.laws import AffineLaw, UnicycleLaw
+from abstraction.dynamics.systems import Affine, InputAffine, Unicycle, single_integrator
 from abstraction.exceptions import DimensionError, DynamicsError, LawError
-from abstraction.laws import AffineLaw, UnicycleLaw
-from abstraction.partition import Partition
-from abstraction.transitions import build_fts, certify_transitions
+from abstraction.partition.simplicial import Partition
 
 seeds = st.integers(0, 2**32 - 1)
 dims = st.sampled_from([2, 3])
@@ -328,7 +328,7 @@ def test_highs_block_lp_certifies_the_same_transitions_as_enumeration():
 
 
 def test_vertex_conditions_checker_rejects_a_broken_law():
-    from abstraction.hvs import simplex_geometry, vertex_conditions
+    from abstraction.certify.vertex_conditions import simplex_geometry, vertex_conditions
 
     part = random_partition(np.random.default_rng(2), 2)
     geo = simplex_geometry(part)

@@ -6,8 +6,8 @@ import scipy.optimize
 from hypothesis import given
 from hypothesis import strategies as st
 
+from abstraction.certify.vertex_lp import enumeration_cost, solve_small_lps
 from abstraction.exceptions import LawError
-from abstraction.vertex_lp import enumeration_cost, solve_small_lps
 
 seeds = st.integers(0, 2**32 - 1)
 

@@ -14,12 +14,19 @@ import numpy as np
 from hypothesis import strategies as st
 from scipy.linalg import solve_continuous_lyapunov
 
-from abstraction.bounds import LipschitzBounds
-from abstraction.dynamics import Affine, InputAffine, Unicycle, paper_example1, single_integrator
-from abstraction.fts import FTS
-from abstraction.laws import AffineLaw, UnicycleLaw, paper_example1_law
-from abstraction.partition import Partition
-from ltlsyn.lyapunov import LyapunovConstants
+from abstraction.certify.fts import FTS
+from abstraction.dynamics.bounds import LipschitzBounds
+from abstraction.dynamics.function_law import paper_example1_law
+from abstraction.dynamics.laws import AffineLaw, UnicycleLaw
+from abstraction.dynamics.systems import (
+    Affine,
+    InputAffine,
+    Unicycle,
+    paper_example1,
+    single_integrator,
+)
+from abstraction.partition.simplicial import Partition
+from ltlsyn.execution.lyapunov import LyapunovConstants
 
 EPS = 0.05
 
@@ -206,11 +213,11 @@ def certified_route(
     (by cell centres) from the cell of `start` to the cell of `goal`, then its self-loop."""
     import networkx as nx
 
-    from abstraction.partition import partition
-    from abstraction.polytope import box
-    from abstraction.transitions import build_fts
+    from abstraction.certify.transitions import build_fts
+    from abstraction.geometry.polytopes import box
+    from abstraction.partition.construction import build_partition
 
-    part = partition(box(bounds), {}, max_cell_size=size)
+    part = build_partition(box(bounds), {}, max_cell_size=size)
     fts = build_fts(part, dyn)
     graph = nx.DiGraph()
     for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True):

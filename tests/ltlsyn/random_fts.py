@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from hypothesis import strategies as st
 
-from abstraction.fts import FTS
-from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+from abstraction.certify.fts import FTS
+from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard
 from tests.reference.ltl import ATOMS
 
 State = tuple[int, int]
@@ -41,16 +41,12 @@ def fts_systems(
     pairs = st.tuples(st.integers(0, n - 1), st.integers(0, n - 1))
     edges = draw(st.lists(pairs, max_size=3 * n, unique=not parallel))
     centres = draw(
-        st.lists(
-            st.tuples(st.integers(0, 4), st.integers(0, 4)), min_size=n, max_size=n
-        )
+        st.lists(st.tuples(st.integers(0, 4), st.integers(0, 4)), min_size=n, max_size=n)
     )
     return FTS.from_edges(labels, edges, centres=np.array(centres, dtype=float))
 
 
-def grid_fts(
-    n_rows: int, n_cols: int, label_of: Callable[[int, int], frozenset[str]]
-) -> FTS:
+def grid_fts(n_rows: int, n_cols: int, label_of: Callable[[int, int], frozenset[str]]) -> FTS:
     """A 4-connected grid with a self-loop on every cell; cell ``r * n_cols + c`` at (c, r)."""
     index = np.arange(n_rows * n_cols).reshape(n_rows, n_cols)
     sources, targets = [index.ravel()], [index.ravel()]
@@ -88,8 +84,13 @@ def buchi_automata(
     )
     accepting = draw(st.frozensets(st.integers(0, n - 1)))
     return BuchiAutomaton(
-        atoms=tuple(atoms), n_states=n, initial=draw(st.integers(0, n - 1)),
-        accepting=accepting, sources=sources, targets=targets, guards=guards,
+        atoms=tuple(atoms),
+        n_states=n,
+        initial=draw(st.integers(0, n - 1)),
+        accepting=accepting,
+        sources=sources,
+        targets=targets,
+        guards=guards,
     )
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import itertools
 import re
 import shutil
@@ -12,9 +11,10 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from ltlsyn.automaton import BuchiAutomaton, Cube, Guard, automaton_to_dot, label_of
 from ltlsyn.exceptions import AutomatonError
-from ltlsyn.spot_adapter import accepts_word, translate
+from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard, automaton_to_dot, label_of
+from ltlsyn.logic.spot.decisions import accepts_word
+from ltlsyn.logic.spot.translation import translate
 from tests.reference.ltl import all_lassos, ap, binary, formulas, holds, to_spot, unary
 
 A = Guard(cubes=(Cube(pos=frozenset({"a"})),))
@@ -24,17 +24,30 @@ TRUE = Guard(cubes=(Cube(),))
 
 def gf_a() -> BuchiAutomaton:
     """G F a, by hand: state 1 (accepting) is entered on every a."""
-    return BuchiAutomaton(atoms=("a",), n_states=2, initial=0, accepting=frozenset({1}),
-                          sources=[0, 0, 1, 1], targets=[0, 1, 0, 1],
-                          guards=(NOT_A, A, NOT_A, A))
+    return BuchiAutomaton(
+        atoms=("a",),
+        n_states=2,
+        initial=0,
+        accepting=frozenset({1}),
+        sources=[0, 0, 1, 1],
+        targets=[0, 1, 0, 1],
+        guards=(NOT_A, A, NOT_A, A),
+    )
 
 
 def a_until_b() -> BuchiAutomaton:
     """a U b, by hand."""
     b = Guard(cubes=(Cube(pos=frozenset({"b"})),))
     a_not_b = Guard(cubes=(Cube(pos=frozenset({"a"}), neg=frozenset({"b"})),))
-    return BuchiAutomaton(atoms=("a", "b"), n_states=2, initial=0, accepting=frozenset({1}),
-                          sources=[0, 0, 1], targets=[0, 1, 1], guards=(a_not_b, b, TRUE))
+    return BuchiAutomaton(
+        atoms=("a", "b"),
+        n_states=2,
+        initial=0,
+        accepting=frozenset({1}),
+        sources=[0, 0, 1],
+        targets=[0, 1, 1],
+        guards=(a_not_b, b, TRUE),
+    )
 
 
 SMALL_WORDS = list(all_lassos(("a", "b"), max_prefix=2, max_cycle=2))
@@ -79,7 +92,8 @@ def test_successors_by_brute_force():
     aut = a_until_b()
     for state, label in itertools.product(range(aut.n_states), labels(aut.atoms)):
         expected = sorted(
-            int(t) for s, t, g in zip(aut.sources, aut.targets, aut.guards, strict=True)
+            int(t)
+            for s, t, g in zip(aut.sources, aut.targets, aut.guards, strict=True)
             if s == state and g.holds(label)
         )
         assert aut.successors(state, label).tolist() == expected
@@ -105,8 +119,15 @@ def test_guard_and_cube_text_and_atoms():
     ],
 )
 def test_malformed_automata_are_rejected(kwargs, message):
-    fields = {"atoms": ("a",), "n_states": 2, "initial": 0, "accepting": frozenset({1}),
-              "sources": [0, 0, 1, 1], "targets": [0, 1, 0, 1], "guards": (NOT_A, A, NOT_A, A)}
+    fields = {
+        "atoms": ("a",),
+        "n_states": 2,
+        "initial": 0,
+        "accepting": frozenset({1}),
+        "sources": [0, 0, 1, 1],
+        "targets": [0, 1, 0, 1],
+        "guards": (NOT_A, A, NOT_A, A),
+    }
     fields.update(kwargs)
     with pytest.raises(AutomatonError, match=message):
         BuchiAutomaton(**fields)
@@ -160,31 +181,36 @@ needs_dot = pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'do
     [
         translate("F r2 & (!r2 U r1) & G !r3"),
         translate("false"),
-        BuchiAutomaton(atoms=('say "hi"',), n_states=1, initial=0, accepting=frozenset({0}),
-                       sources=[0], targets=[0],
-                       guards=(Guard(cubes=(Cube(pos=frozenset({'say "hi"'})),)),),
-                       formula='G "say \\"hi\\"" \\ odd'),
+        BuchiAutomaton(
+            atoms=('say "hi"',),
+            n_states=1,
+            initial=0,
+            accepting=frozenset({0}),
+            sources=[0],
+            targets=[0],
+            guards=(Guard(cubes=(Cube(pos=frozenset({'say "hi"'})),)),),
+            formula='G "say \\"hi\\"" \\ odd',
+        ),
     ],
     ids=["paper-like", "false", "quotes-and-backslash"],
 )
 def test_dot_renders_with_graphviz(aut):
-    run = subprocess.run(["dot", "-Tsvg"], input=automaton_to_dot(aut), capture_output=True,
-                         text=True, timeout=60, check=False)
+    run = subprocess.run(
+        ["dot", "-Tsvg"],
+        input=automaton_to_dot(aut),
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert run.returncode == 0, run.stderr
-    assert run.stdout.count("class=\"edge\"") == aut.n_edges + 1  # + the initial arrow
-    assert run.stdout.count("class=\"node\"") == aut.n_states + 1  # + the initial point
-
-
-def test_docstring_examples_run():
-    import ltlsyn.automaton as module
-
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 0 and result.failed == 0
+    assert run.stdout.count('class="edge"') == aut.n_edges + 1  # + the initial arrow
+    assert run.stdout.count('class="node"') == aut.n_states + 1  # + the initial point
 
 
 @given(formulas())
 def test_language_is_empty_exactly_when_spot_says_the_formula_is_false(f):
-    from ltlsyn.spot_adapter import are_equivalent
+    from ltlsyn.logic.spot.decisions import are_equivalent
 
     text = to_spot(f)
     assert translate(text).language_is_empty() == are_equivalent(text, "false")

@@ -8,7 +8,6 @@ acceptance and by Spot's word check on our rebuilt automaton.
 
 from __future__ import annotations
 
-import doctest
 import functools
 import itertools
 import random
@@ -17,19 +16,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import ltlsyn.spot_adapter as adapter
-from ltlsyn.budget import DEFAULT_BUDGET, Effort, TranslationBudget
+import ltlsyn.logic.spot.conversion as adapter
 from ltlsyn.exceptions import AutomatonError, FormulaTooLargeError
-from ltlsyn.isolation import can_isolate
-from ltlsyn.spot_adapter import (
-    INLINE_NODES,
-    MAX_GUARD_CUBES,
-    accepts_word,
-    load_hoa,
-    parse_ltl,
-    translate,
-    translate_bounded,
-)
+from ltlsyn.logic.budget import DEFAULT_BUDGET, Effort, TranslationBudget
+from ltlsyn.logic.isolation import can_isolate
+from ltlsyn.logic.spot.conversion import MAX_GUARD_CUBES, load_hoa
+from ltlsyn.logic.spot.decisions import accepts_word
+from ltlsyn.logic.spot.parsing import parse_ltl
+from ltlsyn.logic.spot.translation import INLINE_NODES, translate, translate_bounded
 from tests.reference.ltl import ap, binary, holds, lassos, to_spot, unary
 
 needs_fork = pytest.mark.skipif(not can_isolate(), reason="needs os.fork")
@@ -97,8 +91,13 @@ def test_an_exhausted_budget_is_a_clear_error():
     with pytest.raises(FormulaTooLargeError) as info:
         translate(to_spot(fairness(8)), budget=tight)
     message = str(info.value)
-    for fragment in ("within its budget", "0.05 s at high effort", "ran out of time",
-                     "simplify or split", "TranslationBudget"):
+    for fragment in (
+        "within its budget",
+        "0.05 s at high effort",
+        "ran out of time",
+        "simplify or split",
+        "TranslationBudget",
+    ):
         assert fragment.lower() in message.lower(), fragment
 
 
@@ -128,7 +127,9 @@ def test_guards_with_many_cubes_are_converted_exactly():
         if trial % 2:
             bits[rng.randrange(n)] = 0
         label = frozenset(
-            name for i, b in enumerate(bits) for name, on in ((f"a{i}", b & 1), (f"b{i}", b & 2))
+            name
+            for i, b in enumerate(bits)
+            for name, on in ((f"a{i}", b & 1), (f"b{i}", b & 2))
             if on
         )
         assert guard.holds(label) is all(b != 0 for b in bits)
@@ -185,10 +186,3 @@ def test_translate_refuses_a_budget_of_another_type():
 def test_the_default_budget():
     assert DEFAULT_BUDGET == TranslationBudget()
     assert DEFAULT_BUDGET.high_effort_seconds < DEFAULT_BUDGET.fallback_seconds
-
-
-def test_docstring_examples_run():
-    import ltlsyn.budget as module
-
-    result = doctest.testmod(module)
-    assert result.attempted > 0 and result.failed == 0

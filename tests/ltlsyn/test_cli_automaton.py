@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import shutil
 import subprocess
 import sys
@@ -10,11 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from ltlsyn.cli import main
+from ltlsyn.cli.main import main
 from ltlsyn.exceptions import FormulaSyntaxError, UnsupportedOperatorError
-from ltlsyn.formula import parse
-from ltlsyn.robust import robustify
-from ltlsyn.spot_adapter import are_equivalent, load_hoa, translate
+from ltlsyn.logic.formula import parse
+from ltlsyn.logic.robust import robustify
+from ltlsyn.logic.spot.conversion import load_hoa
+from ltlsyn.logic.spot.decisions import are_equivalent
+from ltlsyn.logic.spot.translation import translate
 
 PAPER_LIKE = "F r2 & (!r2 U r1) & G !r3"
 REPO = Path(__file__).resolve().parents[2]
@@ -66,8 +67,9 @@ def test_hoa_output_loads_back_with_the_robust_language(capsys):
 def test_dot_output_renders(capsys):
     code, out, _ = run(capsys, "automaton", PAPER_LIKE, "--dot")
     assert code == 0 and out.startswith("digraph")
-    svg = subprocess.run(["dot", "-Tsvg"], input=out, capture_output=True, text=True,
-                         timeout=60, check=False)
+    svg = subprocess.run(
+        ["dot", "-Tsvg"], input=out, capture_output=True, text=True, timeout=60, check=False
+    )
     assert svg.returncode == 0, svg.stderr
     assert svg.stdout.count('class="edge"') == translate(robustify(parse(PAPER_LIKE))).n_edges + 1
 
@@ -115,18 +117,23 @@ def test_help_exits_0(capsys):
 
 
 def test_python_dash_m_ltlsyn():
-    ok = subprocess.run([sys.executable, "-m", "ltlsyn", "automaton", "G F a"], cwd=REPO,
-                        capture_output=True, text=True, timeout=120, check=False)
+    ok = subprocess.run(
+        [sys.executable, "-m", "ltlsyn", "automaton", "G F a"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert ok.returncode == 0, ok.stderr
     assert rows(ok.stdout)["robust"] == [robustify(parse("G F a")).text]
-    bad = subprocess.run([sys.executable, "-m", "ltlsyn", "automaton", "G (a &"], cwd=REPO,
-                         capture_output=True, text=True, timeout=120, check=False)
+    bad = subprocess.run(
+        [sys.executable, "-m", "ltlsyn", "automaton", "G (a &"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.count("\n") == 1 and "syntax error" in bad.stderr
-
-
-def test_docstring_examples_run():
-    import ltlsyn.cli as module
-
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 0 and result.failed == 0

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from ltlsyn.cli import main
+from ltlsyn.cli.main import main
 from ltlsyn.exceptions import LtlsynError, ModelError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -80,11 +80,26 @@ def run(capsys, *argv):
 def test_the_corpus_covers_the_issue():
     assert len(CORPUS) >= 20
     stems = {p.stem for p in CORPUS}
-    for needed in ("not_toml", "missing_spec", "misspelled_key", "epsilon_string", "epsilon_nan",
-                   "epsilon_zero", "epsilon_negative", "epsilon_above_radius",
-                   "initial_outside_workspace", "initial_in_obstacle", "region_dimension",
-                   "initial_dimension", "polytope_empty", "polytope_unbounded",
-                   "ball_negative_radius", "formula_too_long", "formula_case", "formula_next"):
+    for needed in (
+        "not_toml",
+        "missing_spec",
+        "misspelled_key",
+        "epsilon_string",
+        "epsilon_nan",
+        "epsilon_zero",
+        "epsilon_negative",
+        "epsilon_above_radius",
+        "initial_outside_workspace",
+        "initial_in_obstacle",
+        "region_dimension",
+        "initial_dimension",
+        "polytope_empty",
+        "polytope_unbounded",
+        "ball_negative_radius",
+        "formula_too_long",
+        "formula_case",
+        "formula_next",
+    ):
         assert needed in stems, needed
 
 
@@ -115,7 +130,11 @@ def test_debug_raises_the_error_itself(path, tmp_path):
 def _python_m_ltlsyn(*argv):
     return subprocess.run(
         [sys.executable, "-m", "ltlsyn", *map(str, argv)],
-        cwd=REPO, capture_output=True, text=True, timeout=120, check=False,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
     )
 
 
@@ -158,11 +177,21 @@ def test_the_product_limit_reaches_the_cli(tmp_path, capsys):
 
 def _fairness_model(tmp_path: Path, n: int) -> Path:
     formula = " & ".join(f"(GF p{i} -> GF q{i})" for i in range(n))
-    lines = ['name = "fair"', "[spec]", f'formula = "{formula}"', "epsilon = 0.05",
-             "[workspace]", f"box = [[0, {2 * n}], [0, 2]]"]
+    lines = [
+        'name = "fair"',
+        "[spec]",
+        f'formula = "{formula}"',
+        "epsilon = 0.05",
+        "[workspace]",
+        f"box = [[0, {2 * n}], [0, 2]]",
+    ]
     for i in range(n):
-        lines += [f"[regions.p{i}]", f"box = [[{2 * i}, {2 * i + 1}], [0, 1]]",
-                  f"[regions.q{i}]", f"box = [[{2 * i}, {2 * i + 1}], [1, 2]]"]
+        lines += [
+            f"[regions.p{i}]",
+            f"box = [[{2 * i}, {2 * i + 1}], [0, 1]]",
+            f"[regions.q{i}]",
+            f"box = [[{2 * i}, {2 * i + 1}], [1, 2]]",
+        ]
     lines += ["[dynamics]", 'kind = "single_integrator"', "[initial]", "state = [0.5, 0.5]"]
     path = tmp_path / "fair.toml"
     path.write_text("\n".join(lines) + "\n")
@@ -193,16 +222,18 @@ def test_check_validates_a_model_with_a_large_formula(tmp_path, capsys):
 
 def test_true_is_trivially_satisfied(tmp_path, capsys):
     model = write_model(tmp_path, formula="true")
-    code, out, err = run(capsys, "solve", model, "--out", tmp_path / "out", "--no-figures",
-                         "--no-baseline")
+    code, out, err = run(
+        capsys, "solve", model, "--out", tmp_path / "out", "--no-figures", "--no-baseline"
+    )
     assert (code, err) == (0, "")
     assert "status          satisfied" in out
 
 
 def test_false_is_unrealizable(tmp_path, capsys):
     model = write_model(tmp_path, formula="false")
-    code, out, err = run(capsys, "solve", model, "--out", tmp_path / "out", "--no-figures",
-                         "--no-baseline")
+    code, out, err = run(
+        capsys, "solve", model, "--out", tmp_path / "out", "--no-figures", "--no-baseline"
+    )
     assert (code, err) == (3, "")
     assert "UNREALIZABLE" in out and "unsatisfiable" in out
     assert (tmp_path / "out" / "report.json").exists()  # a result is still written
@@ -227,8 +258,12 @@ def test_usage_and_output_errors_exit_2_with_one_line(argv, fragment, tmp_path, 
     model = write_model(tmp_path)
     afile = tmp_path / "afile"
     afile.write_text("mine")
-    names = {"MODEL": model, "OUT": tmp_path / "out", "AFILE": afile,
-             "NOWHERE": tmp_path / "missing.toml"}
+    names = {
+        "MODEL": model,
+        "OUT": tmp_path / "out",
+        "AFILE": afile,
+        "NOWHERE": tmp_path / "missing.toml",
+    }
     code, stdout, err = run(capsys, *[names.get(a, a) for a in argv])
     assert code == 2 and stdout == ""
     assert fragment in one_error_line(err)
@@ -243,8 +278,9 @@ def test_a_directory_of_other_files_is_refused_then_written_beside_with_force(tm
     code, _, err = run(capsys, "solve", model, "--out", out, "--quiet")
     assert code == 2 and "thesis.tex" in one_error_line(err) and "--force" in err
     assert sorted(p.name for p in out.iterdir()) == ["thesis.tex"]
-    code, _, err = run(capsys, "solve", model, "--out", out, "--quiet", "--force",
-                       "--no-figures", "--no-baseline")
+    code, _, err = run(
+        capsys, "solve", model, "--out", out, "--quiet", "--force", "--no-figures", "--no-baseline"
+    )
     assert (code, err) == (0, "")
     assert (out / "thesis.tex").read_text() == "precious"
     assert (out / "report.json").exists()

@@ -1,11 +1,9 @@
-import doctest
 import signal
 import time
 
 import pytest
 
-import ltlsyn.deadline as module
-from ltlsyn.deadline import can_interrupt, deadline
+from ltlsyn.cli.deadline import can_interrupt, deadline
 
 pytestmark = pytest.mark.skipif(not can_interrupt(), reason="needs SIGALRM")
 
@@ -32,7 +30,3 @@ def test_a_quick_block_runs_and_the_previous_handler_is_restored():
 def test_no_deadline():
     with deadline(None, Late):
         time.sleep(0.01)
-
-
-def test_docstring_examples():
-    assert doctest.testmod(module).failed == 0

@@ -8,9 +8,10 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from abstraction.dynamics import Affine
-from abstraction.laws import AffineLaw
-from ltlsyn.delays import (
+from abstraction.dynamics.laws import AffineLaw
+from abstraction.dynamics.systems import Affine
+from ltlsyn.exceptions import TriggerError
+from ltlsyn.execution.delays import (
     ConstantDelay,
     DelayTolerantTrigger,
     GrowthBounds,
@@ -21,10 +22,10 @@ from ltlsyn.delays import (
     growth_bounds,
     lambert_time,
 )
-from ltlsyn.exceptions import TriggerError
-from ltlsyn.lyapunov import lyapunov_constants
-from ltlsyn.simulate import simulate
-from ltlsyn.triggers import DeltaTrigger, KappaTrigger, state_difference_trigger
+from ltlsyn.execution.lyapunov import lyapunov_constants
+from ltlsyn.execution.simulation import simulate
+from ltlsyn.execution.trigger_design import state_difference_trigger
+from ltlsyn.execution.triggers import DeltaTrigger, KappaTrigger
 from tests.ltlsyn.event_systems import EPS
 
 positive = st.floats(1e-3, 10.0)

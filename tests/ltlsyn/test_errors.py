@@ -20,8 +20,9 @@ import pytest
 
 import abstraction.exceptions as aexc
 import ltlsyn.exceptions as lexc
-from abstraction.dynamics import single_integrator
-from abstraction.regions import Ball, Polytope, box, contract
+from abstraction.dynamics.systems import single_integrator
+from abstraction.geometry.polytopes import Polytope, box
+from abstraction.geometry.regions import Ball, contract
 from ltlsyn.exceptions import (
     FormulaError,
     FormulaSyntaxError,
@@ -31,10 +32,11 @@ from ltlsyn.exceptions import (
     UnknownAtomError,
     UnsupportedOperatorError,
 )
-from ltlsyn.formula import parse
-from ltlsyn.model import load_model, model_from_dict
-from ltlsyn.problem import Problem, problem_from_model
-from ltlsyn.spot_adapter import MAX_FORMULA_ATOMS, MAX_FORMULA_CHARS, MAX_FORMULA_NODES
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.model import load_model, model_from_dict
+from ltlsyn.logic.formula import parse
+from ltlsyn.logic.spot.parsing import MAX_FORMULA_ATOMS, MAX_FORMULA_CHARS, MAX_FORMULA_NODES
+from ltlsyn.problem import Problem
 
 REPO = Path(__file__).resolve().parents[2]
 REGIONS = ("goal", "pit")
@@ -202,7 +204,7 @@ def _nested_until(depth: int) -> str:
     ids=["characters", "nodes", "atoms", "hundreds-of-atoms"],
 )
 def test_size_limits_fail_before_the_translator_runs(text, fragments, monkeypatch):
-    import ltlsyn.spot_adapter as adapter
+    import ltlsyn.logic.spot.translation as adapter
 
     def no_translation(*args, **kwargs):
         raise AssertionError("the translator ran on a formula above the size limits")
@@ -242,8 +244,12 @@ def test_a_long_formula_in_a_model_names_the_key():
         (("initial", "state"), [0.5], ["key 'initial.state'", "has 1 components"]),
         (
             ("dynamics",),
-            {"kind": "affine", "A": [[0, 0, 0], [0, 0, 0], [0, 0, 0]], "B": [[1], [1]],
-             "u_box": [[-1, 1]]},
+            {
+                "kind": "affine",
+                "A": [[0, 0, 0], [0, 0, 0], [0, 0, 0]],
+                "B": [[1], [1]],
+                "u_box": [[-1, 1]],
+            },
             ["key 'dynamics.A'", "expected 2 rows, got 3"],
         ),
         (
@@ -258,8 +264,13 @@ def test_a_long_formula_in_a_model_names_the_key():
         ),
         (
             ("dynamics",),
-            {"kind": "affine", "A": [[0, 0], [0, 0]], "B": [[1], [1]], "c": [0, 0, 0],
-             "u_box": [[-1, 1]]},
+            {
+                "kind": "affine",
+                "A": [[0, 0], [0, 0]],
+                "B": [[1], [1]],
+                "c": [0, 0, 0],
+                "u_box": [[-1, 1]],
+            },
             ["key 'dynamics.c'", "expected 2 numbers, got 3"],
         ),
         (
@@ -269,8 +280,7 @@ def test_a_long_formula_in_a_model_names_the_key():
         ),
         (
             ("dynamics",),
-            {"kind": "input_affine", "f0": ["0", "0", "0"], "f": [["1", "0"]],
-             "feedback": ["0"]},
+            {"kind": "input_affine", "f0": ["0", "0", "0"], "f": [["1", "0"]], "feedback": ["0"]},
             ["key 'dynamics.f0'", "expected 2 expressions"],
         ),
         (
@@ -280,8 +290,7 @@ def test_a_long_formula_in_a_model_names_the_key():
         ),
         (
             ("dynamics",),
-            {"kind": "input_affine", "f0": ["0", "0"], "f": [["1", "0"]],
-             "feedback": ["0", "0"]},
+            {"kind": "input_affine", "f0": ["0", "0"], "f": [["1", "0"]], "feedback": ["0", "0"]},
             ["key 'dynamics.feedback'", "expected 1 expressions"],
         ),
         (("dynamics",), {"kind": "unicycle"}, ["key 'initial.state'", "dimension 3 (x, y, θ)"]),
@@ -466,11 +475,11 @@ def test_partition_limit_names_the_parameters(tiny_problem):
 
 
 def test_product_limit_names_the_parameter(tiny_problem):
-    from ltlsyn.pipeline import abstract, automaton
-    from ltlsyn.planning import plan_problem
+    from ltlsyn.pipeline import abstract, robust_automaton
+    from ltlsyn.planning.stage import plan_problem
 
     fts = abstract(tiny_problem).fts
-    aut = automaton(tiny_problem)
+    aut = robust_automaton(tiny_problem)
     space = fts.n_cells * aut.n_states
     limited = replace(tiny_problem, limits=replace(tiny_problem.limits, max_product_states=10))
     with pytest.raises(ResourceLimitError) as info:

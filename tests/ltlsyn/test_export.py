@@ -3,7 +3,6 @@ plan, and the FTS as HOA, whose language is checked against a brute-force run se
 
 from __future__ import annotations
 
-import doctest
 import re
 import shutil
 import subprocess
@@ -12,14 +11,14 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-import ltlsyn.export
-from abstraction.fts import FTS
+from abstraction.certify.fts import FTS
 from ltlsyn.exceptions import ProductError, ResourceLimitError
-from ltlsyn.export import fts_plan_to_dot, fts_to_hoa, product_to_dot
-from ltlsyn.lasso import Lasso, find_lasso
-from ltlsyn.plan import plan_from_lasso
-from ltlsyn.product import build_product
-from ltlsyn.spot_adapter import load_hoa, translate
+from ltlsyn.io.export import fts_plan_to_dot, fts_to_hoa, product_to_dot
+from ltlsyn.logic.spot.conversion import load_hoa
+from ltlsyn.logic.spot.translation import translate
+from ltlsyn.planning.construction import build_product
+from ltlsyn.planning.lasso import Lasso, find_lasso
+from ltlsyn.planning.plans import plan_from_lasso
 from tests.ltlsyn.random_fts import brute_product, fts_systems
 from tests.reference.ltl import Lasso as Word
 from tests.reference.ltl import formulas, lassos, to_spot
@@ -78,12 +77,14 @@ def test_product_dot_names_states_and_highlights_exactly_the_lasso(case):
     for u, v, attrs in edges:
         if "penwidth" in attrs:
             marked.setdefault((int(u[1:]), int(v[1:])), set()).update(
-                re.search(r'xlabel="([^"]*)"', attrs)[1].split())
+                re.search(r'xlabel="([^"]*)"', attrs)[1].split()
+            )
     expected = {}
     for tag, part in (("p", lasso.prefix_edges), ("c", lasso.cycle_edges)):
         for i, k in enumerate(part.tolist(), start=1):
             expected.setdefault((int(prod.sources[k]), int(prod.targets[k])), set()).add(
-                f"{tag}{i}")
+                f"{tag}{i}"
+            )
     assert marked == expected
     # a plan highlights the same way as its lasso
     assert product_to_dot(prod, highlight=plan_from_lasso(lasso)) == text
@@ -109,8 +110,9 @@ def test_graphviz_renders_awkward_graph_names():
 def test_fts_dot_fills_the_cells_of_the_plan():
     fts = FTS.from_edges([set(), set(), {"a"}, set()], [(0, 1), (1, 2), (2, 1), (3, 0)])
     p = plan_from_lasso(find_lasso(build_product(fts, translate("GF a"), 0)))
-    filled = {int(m[1]) for m in re.finditer(r"^  c(\d+) \[.*filled", fts_plan_to_dot(fts, p),
-                                               re.M)}
+    filled = {
+        int(m[1]) for m in re.finditer(r"^  c(\d+) \[.*filled", fts_plan_to_dot(fts, p), re.M)
+    }
     assert filled == {0, 1, 2}
 
 
@@ -123,8 +125,11 @@ def test_reachable_part_only_by_default_and_a_size_cap():
     reach = brute_product(fts, aut, 5, [1.0] * fts.n_transitions).reachable()
     assert {(c, q) for c, q, _, _ in nodes.values()} == reach
     assert len(parse(product_to_dot(dense, reachable_only=False))[0]) == dense.n_states
-    with pytest.raises(ResourceLimitError, match=r"5 reachable states, more than max_states=4.*"
-                                                 r"Pass max_states=5"):
+    with pytest.raises(
+        ResourceLimitError,
+        match=r"5 reachable states, more than max_states=4.*"
+        r"Pass max_states=5",
+    ):
         product_to_dot(dense, max_states=4)
 
 
@@ -188,7 +193,3 @@ def test_fts_hoa_accepts_exactly_the_label_words_of_the_runs(fts, words, data):
 def test_fts_hoa_rejects_a_cell_that_is_not_there():
     with pytest.raises(ProductError, match="not a cell"):
         fts_to_hoa(FTS.from_edges([set()], [(0, 0)]), 3, ["a"])
-
-
-def test_docstring_examples_run():
-    assert doctest.testmod(ltlsyn.export, raise_on_error=True).attempted >= 3

@@ -7,7 +7,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ltlsyn.exceptions import ExpressionError, LtlsynError
-from ltlsyn.expr import compile_vector, derivative, parse_expression, to_text
+from ltlsyn.io.expressions import parse_expression, to_text
+from ltlsyn.io.symbolic import compile_vector, derivative
 
 # (expression text, the same function written directly in Python with math)
 CASES = [

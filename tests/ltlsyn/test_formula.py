@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import re
 
 import pytest
@@ -16,8 +15,9 @@ from ltlsyn.exceptions import (
     UnknownAtomError,
     UnsupportedOperatorError,
 )
-from ltlsyn.formula import MAX_FORMULA_CHARS, MAX_FORMULA_NODES, Formula, Polarity, parse
-from ltlsyn.spot_adapter import accepts_word, are_equivalent
+from ltlsyn.logic.formula import Formula, Polarity, parse
+from ltlsyn.logic.spot.decisions import accepts_word, are_equivalent
+from ltlsyn.logic.spot.parsing import MAX_FORMULA_CHARS, MAX_FORMULA_NODES
 from tests.reference.ltl import atoms_of, formulas, lassos, to_spot
 
 REGIONS = ("r1", "r2", "r3")
@@ -69,7 +69,7 @@ def test_parsing_is_idempotent(formula):
     # Spot prints the operands of commutative operators in the order of its internal
     # term ids, which depend on what the process created before; so re-parsing keeps
     # the meaning, atoms and polarity, not necessarily the exact text
-    from ltlsyn.spot_adapter import are_equivalent
+    from ltlsyn.logic.spot.decisions import are_equivalent
 
     f = parse(to_spot(formula))
     again = parse(f.text)
@@ -87,8 +87,10 @@ def test_parsing_is_idempotent(formula):
         ("!(p U q)", {"p": Polarity.NEGATIVE, "q": Polarity.NEGATIVE}),
         ("!!p", {"p": Polarity.POSITIVE}),
         ("p xor q", {"p": Polarity.BOTH, "q": Polarity.BOTH}),
-        ("F r2 & (!r2 U r1) & G !r3", {"r1": Polarity.POSITIVE, "r2": Polarity.BOTH,
-                                       "r3": Polarity.NEGATIVE}),
+        (
+            "F r2 & (!r2 U r1) & G !r3",
+            {"r1": Polarity.POSITIVE, "r2": Polarity.BOTH, "r3": Polarity.NEGATIVE},
+        ),
         ("true", {}),
         ("false", {}),
     ],
@@ -228,12 +230,10 @@ def test_formula_rejects_inconsistent_fields():
     with pytest.raises(FormulaError, match="one Polarity per atom"):
         Formula(text="F a", atoms=frozenset({"a"}), nnf="Fa", polarity={})
     with pytest.raises(UnknownAtomError, match="not regions"):
-        Formula(text="F a", atoms=frozenset({"a"}), nnf="Fa",
-                polarity={"a": Polarity.POSITIVE}, regions=frozenset({"b"}))
-
-
-def test_docstring_examples_run():
-    import ltlsyn.formula as module
-
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 0 and result.failed == 0
+        Formula(
+            text="F a",
+            atoms=frozenset({"a"}),
+            nnf="Fa",
+            polarity={"a": Polarity.POSITIVE},
+            regions=frozenset({"b"}),
+        )

@@ -23,15 +23,17 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ltlsyn.automaton import BuchiAutomaton
-from ltlsyn.budget import TranslationBudget
-from ltlsyn.deadline import deadline
+from ltlsyn.cli.deadline import deadline
 from ltlsyn.exceptions import ExpressionError, FormulaError, FormulaTooLargeError, ModelError
-from ltlsyn.expr import compile_vector, derivative, parse_expression, variables
-from ltlsyn.formula import Formula, parse
-from ltlsyn.model import Model, load_model
-from ltlsyn.problem import Problem, problem_from_model
-from ltlsyn.spot_adapter import translate
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.expressions import parse_expression, variables
+from ltlsyn.io.model import Model, load_model
+from ltlsyn.io.symbolic import compile_vector, derivative
+from ltlsyn.logic.automaton import BuchiAutomaton
+from ltlsyn.logic.budget import TranslationBudget
+from ltlsyn.logic.formula import Formula, parse
+from ltlsyn.logic.spot.translation import translate
+from ltlsyn.problem import Problem
 from tests.ltlsyn.test_errors import changed, model_error
 from tests.ltlsyn.test_expr import CASES, HOSTILE
 
@@ -98,7 +100,7 @@ def _toml_model(data: dict) -> str:
 def test_hostile_expressions_in_model_files_are_rejected_unevaluated(
     template, field, tmp_path, monkeypatch
 ):
-    import ltlsyn.expr as expr
+    import ltlsyn.io.symbolic as expr
 
     def forbidden(*args, **kwargs):
         raise AssertionError("an expression was evaluated while loading a model")
@@ -195,7 +197,7 @@ def test_the_source_guard_finds_each_forbidden_use(snippet):
 
 
 def test_no_package_source_runs_model_data_as_code():
-    files = sorted((REPO / "ltlsyn").glob("*.py")) + sorted((REPO / "abstraction").glob("*.py"))
+    files = sorted((REPO / "ltlsyn").rglob("*.py")) + sorted((REPO / "abstraction").rglob("*.py"))
     assert len(files) > 20
     found = [hit for f in files for hit in forbidden_uses(f.read_text(), f.name)]
     assert found == []
@@ -241,7 +243,7 @@ FORMULA_SEEDS = [
     "true",
     "false",
 ]
-FORMULA_ALPHABET = "FGXURWM!&|->()<{};[]*\"01 abcdefgilnoprstx"
+FORMULA_ALPHABET = 'FGXURWM!&|->()<{};[]*"01 abcdefgilnoprstx'
 #: Small: the fuzz cases are small formulas, a formula of the fallback kind is an error.
 FUZZ_BUDGET = TranslationBudget(high_effort_seconds=1.0, fallback_seconds=5.0)
 
@@ -271,8 +273,35 @@ def test_fuzz_arbitrary_formula_text(text):
     formula_ends_well(text)
 
 
-TOKENS = ["F", "G", "X", "U", "R", "W", "M", "!", "&", "|", "->", "<->", "xor", "(", ")",
-          "true", "false", "goal", "pit", "r1", "Goal", "G0", "[]->", "{", "}", ";", "*"]
+TOKENS = [
+    "F",
+    "G",
+    "X",
+    "U",
+    "R",
+    "W",
+    "M",
+    "!",
+    "&",
+    "|",
+    "->",
+    "<->",
+    "xor",
+    "(",
+    ")",
+    "true",
+    "false",
+    "goal",
+    "pit",
+    "r1",
+    "Goal",
+    "G0",
+    "[]->",
+    "{",
+    "}",
+    ";",
+    "*",
+]
 
 
 @given(st.lists(st.sampled_from(TOKENS), max_size=25), st.sampled_from([" ", ""]))

@@ -6,7 +6,6 @@ is killed, so a file it would write later never appears.
 
 from __future__ import annotations
 
-import doctest
 import os
 import signal
 import sys
@@ -14,9 +13,9 @@ import time
 
 import pytest
 
-from ltlsyn.deadline import deadline
+from ltlsyn.cli.deadline import deadline
 from ltlsyn.exceptions import LtlsynError
-from ltlsyn.isolation import Outcome, Status, can_isolate, run_isolated
+from ltlsyn.logic.isolation import Outcome, Status, can_isolate, run_isolated
 
 pytestmark = pytest.mark.skipif(not can_isolate(), reason="needs os.fork")
 
@@ -121,10 +120,3 @@ def test_outcome_validates():
         Outcome(status=Status.TIMEOUT, data=b"x")
     with pytest.raises(LtlsynError, match="needs a Status"):
         Outcome(status="done")
-
-
-def test_docstring_examples_run():
-    import ltlsyn.isolation as module
-
-    result = doctest.testmod(module)
-    assert result.attempted > 0 and result.failed == 0

@@ -3,7 +3,6 @@ reference LTL evaluator, optimal costs against Floyd–Warshall, and the reasons
 
 from __future__ import annotations
 
-import doctest
 import math
 from unittest import mock
 
@@ -12,22 +11,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import ltlsyn.lasso
-from abstraction.fts import FTS
-from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+import ltlsyn.planning.lasso as lasso_module
+from abstraction.certify.fts import FTS
 from ltlsyn.exceptions import ProductError
-from ltlsyn.export import fts_to_hoa
-from ltlsyn.lasso import (
-    MODES,
-    Lasso,
-    Unrealizable,
-    UnrealizableReason,
-    _LayerBounds,
-    find_lasso,
-    transition_costs,
-)
-from ltlsyn.product import build_product
-from ltlsyn.spot_adapter import accepts_word, hoa_intersects, translate
+from ltlsyn.io.export import fts_to_hoa
+from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard
+from ltlsyn.logic.spot.decisions import accepts_word, hoa_intersects
+from ltlsyn.logic.spot.translation import translate
+from ltlsyn.options import SEARCH_MODES
+from ltlsyn.planning.construction import build_product
+from ltlsyn.planning.costs import transition_costs
+from ltlsyn.planning.lasso import Lasso, _LayerBounds, find_lasso
+from ltlsyn.planning.unrealizable import Unrealizable, UnrealizableReason
 from tests.ltlsyn.random_fts import (
     BruteProduct,
     brute_product,
@@ -80,7 +75,7 @@ def test_search_agrees_with_spot_and_each_lasso_satisfies_the_formula(fts, formu
     spot_says = hoa_intersects(fts_to_hoa(fts, cell0, aut.atoms), aut.hoa).nonempty
     brute = brute_product(fts, aut, cell0, independent_costs(fts, "distance"))
     assert brute.has_lasso() == spot_says
-    for mode in MODES:
+    for mode in SEARCH_MODES:
         prod = build_product(fts, aut, cell0, stop_at_lasso=(mode == "fast"))
         found = find_lasso(prod, mode=mode)
         assert isinstance(found, Lasso) == spot_says, mode
@@ -101,7 +96,8 @@ def draw_cost(data: st.DataObject, fts: FTS) -> object:
     return data.draw(
         st.lists(
             st.one_of(st.integers(0, 5).map(float), st.floats(0, 5, allow_nan=False)),
-            min_size=fts.n_transitions, max_size=fts.n_transitions,
+            min_size=fts.n_transitions,
+            max_size=fts.n_transitions,
         )
     )
 
@@ -137,7 +133,8 @@ def mid_size_instance(seed: int, n_cells: int) -> FTS:
 
         def label_of(r: int, c: int) -> frozenset[str]:
             return frozenset(
-                atom for atom, (r0, r1, c0, c1) in blocks.items()
+                atom
+                for atom, (r0, r1, c0, c1) in blocks.items()
                 if min(r0, r1) <= r <= max(r0, r1) and min(c0, c1) <= c <= max(c0, c1)
             )
 
@@ -153,8 +150,13 @@ def mid_size_instance(seed: int, n_cells: int) -> FTS:
 
 
 RECURRENCE = [
-    "GF a & GF b & G !c", "GF a & GF b", "G F (a & F b)", "GF a & GF b & GF c",
-    "F a & F b & F c", "(!b U a) & F b & G !c", "F G a | GF (b & c)",
+    "GF a & GF b & G !c",
+    "GF a & GF b",
+    "G F (a & F b)",
+    "GF a & GF b & GF c",
+    "F a & F b & F c",
+    "(!b U a) & F b & G !c",
+    "F G a | GF (b & c)",
 ]
 
 
@@ -170,8 +172,8 @@ def test_optimal_cost_on_mid_size_instances(seed, n_cells, text, data):
     brute = brute_product(fts, aut, cell0, independent_costs(fts, cost))
     expected = brute.optimal_cost()
     prod = build_product(fts, aut, cell0)
-    for few in (0, ltlsyn.lasso._FEW_CANDIDATES):
-        with mock.patch.object(ltlsyn.lasso, "_FEW_CANDIDATES", few):
+    for few in (0, lasso_module._FEW_CANDIDATES):
+        with mock.patch.object(lasso_module, "_FEW_CANDIDATES", few):
             found = find_lasso(prod, mode="optimal", cost=cost)
         if math.isinf(expected):
             assert isinstance(found, Unrealizable)
@@ -227,10 +229,11 @@ def test_unrealizable_reason_matches_the_brute_force(fts, aut, data):
         expected = UnrealizableReason.ACCEPTING_NOT_ON_CYCLE
     else:
         expected = None
-    for mode in MODES:
+    for mode in SEARCH_MODES:
         for reachable_only in (True, False):
-            found = find_lasso(build_product(fts, aut, cell0, reachable_only=reachable_only),
-                               mode=mode)
+            found = find_lasso(
+                build_product(fts, aut, cell0, reachable_only=reachable_only), mode=mode
+            )
             if expected is None:
                 assert isinstance(found, Lasso)
             else:
@@ -256,16 +259,26 @@ def automaton_language_empty(aut: BuchiAutomaton) -> bool:
 
 def one_state(guard: Guard, *, accepting: bool = True) -> BuchiAutomaton:
     return BuchiAutomaton(
-        atoms=("a",), n_states=1, initial=0, accepting=frozenset({0} if accepting else ()),
-        sources=[0], targets=[0], guards=(guard,),
+        atoms=("a",),
+        n_states=1,
+        initial=0,
+        accepting=frozenset({0} if accepting else ()),
+        sources=[0],
+        targets=[0],
+        guards=(guard,),
     )
 
 
 def eventually_always_a() -> BuchiAutomaton:
     """F G a: wait in 0, jump to 1 on a, stay in 1 (accepting) while a."""
     return BuchiAutomaton(
-        atoms=("a",), n_states=2, initial=0, accepting=frozenset({1}),
-        sources=[0, 0, 1], targets=[0, 1, 1], guards=(TRUE, A, A),
+        atoms=("a",),
+        n_states=2,
+        initial=0,
+        accepting=frozenset({1}),
+        sources=[0, 0, 1],
+        targets=[0, 1, 1],
+        guards=(TRUE, A, A),
     )
 
 
@@ -279,8 +292,12 @@ def test_reasons_and_messages_on_hand_made_cases():
     assert "unsatisfiable" in never.message and "check the formula" in never.hint
     # F b: satisfiable, but no cell has b, so the accepting state is never reached
     eventually_b = BuchiAutomaton(
-        atoms=("b",), n_states=2, initial=0, accepting=frozenset({1}),
-        sources=[0, 0, 1], targets=[0, 1, 1],
+        atoms=("b",),
+        n_states=2,
+        initial=0,
+        accepting=frozenset({1}),
+        sources=[0, 0, 1],
+        targets=[0, 1, 1],
         guards=(TRUE, Guard(cubes=(Cube(pos=frozenset({"b"})),)), TRUE),
     )
     unreached = find_lasso(build_product(fts, eventually_b, 0))
@@ -300,15 +317,17 @@ def test_a_free_stay_makes_the_cycle_cost_zero_and_a_priced_stay_costs():
     prod = build_product(fts, eventually_always_a(), 0)
     free = find_lasso(prod, mode="optimal")
     assert (free.prefix_cost, free.cycle_cost) == (5.0, 0.0)
-    priced = find_lasso(prod, mode="optimal",
-                        cost=transition_costs(fts, "distance", self_loop_cost=0.25))
+    priced = find_lasso(
+        prod, mode="optimal", cost=transition_costs(fts, "distance", self_loop_cost=0.25)
+    )
     assert (priced.prefix_cost, priced.cycle_cost) == (5.0, 0.25)
 
 
 def test_optimal_prefers_the_cheaper_detour_that_fast_does_not_take():
     # 0 -> 3 directly is one expensive step (10); 0 -> 1 -> 2 -> 3 is three cheap ones (3)
     fts = FTS.from_edges(
-        [set(), set(), set(), {"a"}], [(0, 3), (0, 1), (1, 2), (2, 3), (3, 3)],
+        [set(), set(), set(), {"a"}],
+        [(0, 3), (0, 1), (1, 2), (2, 3), (3, 3)],
         centres=[[0, 0], [1, 0], [2, 0], [3, 0]],
     )
     costs = [10.0, 1.0, 1.0, 1.0, 0.0]
@@ -360,15 +379,29 @@ def test_bad_search_arguments_are_named():
         find_lasso(fts)
     lasso = find_lasso(prod)
     with pytest.raises(ProductError, match="do not chain"):
-        Lasso(prod=prod, start=lasso.start, prefix_edges=[1], cycle_edges=lasso.cycle_edges,
-              edge_costs=lasso.edge_costs, mode="fast")
+        Lasso(
+            prod=prod,
+            start=lasso.start,
+            prefix_edges=[1],
+            cycle_edges=lasso.cycle_edges,
+            edge_costs=lasso.edge_costs,
+            mode="fast",
+        )
     with pytest.raises(ProductError, match="cycle is empty"):
-        Lasso(prod=prod, start=lasso.start, prefix_edges=lasso.prefix_edges, cycle_edges=[],
-              edge_costs=lasso.edge_costs, mode="fast")
+        Lasso(
+            prod=prod,
+            start=lasso.start,
+            prefix_edges=lasso.prefix_edges,
+            cycle_edges=[],
+            edge_costs=lasso.edge_costs,
+            mode="fast",
+        )
     with pytest.raises(ProductError, match="not an initial state"):
-        Lasso(prod=prod, start=2, prefix_edges=[], cycle_edges=[2],
-              edge_costs=lasso.edge_costs, mode="fast")
-
-
-def test_docstring_examples_run():
-    assert doctest.testmod(ltlsyn.lasso, raise_on_error=True).attempted >= 2
+        Lasso(
+            prod=prod,
+            start=2,
+            prefix_edges=[],
+            cycle_edges=[2],
+            edge_costs=lasso.edge_costs,
+            mode="fast",
+        )

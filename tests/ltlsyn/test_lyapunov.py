@@ -5,13 +5,12 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from abstraction.dynamics import InputAffine
-from abstraction.laws import FunctionLaw
+from abstraction.dynamics.function_law import FunctionLaw
+from abstraction.dynamics.systems import InputAffine
 from ltlsyn.exceptions import StabilityError, TriggerError
-from ltlsyn.lyapunov import (
+from ltlsyn.execution.linearization import closed_loop_jacobian, estimate_constants
+from ltlsyn.execution.lyapunov import (
     LyapunovConstants,
-    closed_loop_jacobian,
-    estimate_constants,
     horizon_gain,
     lyapunov_constants,
     unit_constants,

@@ -7,8 +7,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ltlsyn.exceptions import ModelError
-from ltlsyn.model import load_model, model_from_dict
-from ltlsyn.problem import problem_from_model
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.model import load_model, model_from_dict
 
 CORPUS = sorted((Path(__file__).parent / "malformed").glob("*.toml"))
 

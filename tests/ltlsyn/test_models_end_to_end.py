@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from abstraction.regions import Ball
-from ltlsyn.model import load_model
+from abstraction.geometry.regions import Ball
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.model import load_model
 from ltlsyn.pipeline import solve
-from ltlsyn.problem import problem_from_model
 from tests.reference.ltl import ap, binary, evaluate, unary
 
 F = lambda a: unary("F", a)  # noqa: E731
@@ -107,8 +107,8 @@ def test_outputs_of_every_model(solved, tmp_path):
     import csv
     import json
 
-    from ltlsyn.output import OutputDir
-    from ltlsyn.report import write_outputs
+    from ltlsyn.io.output import OutputDir
+    from ltlsyn.io.report import write_outputs
 
     name, problem, sol = solved
     written = set(write_outputs(sol, OutputDir(tmp_path)))

@@ -4,7 +4,7 @@ import os
 import pytest
 
 from ltlsyn.exceptions import OutputError
-from ltlsyn.output import MANIFEST, OutputDir
+from ltlsyn.io.output import MANIFEST, OutputDir
 
 
 def test_writes_files_and_manifest(tmp_path):

@@ -7,10 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ltlsyn.formula import parse
-from ltlsyn.model import load_model
+from ltlsyn.io.convert import problem_from_model
+from ltlsyn.io.model import load_model
+from ltlsyn.logic.formula import parse
 from ltlsyn.pipeline import solve
-from ltlsyn.problem import problem_from_model
 from tests.reference.ltl import ap, evaluate, unary
 
 EXAMPLE1 = "models/paper_example1.toml"
@@ -72,7 +72,7 @@ def test_example1_tighter_tolerance_agrees(example1):
 
 
 def test_cli_solve_writes_outputs(tmp_path):
-    from ltlsyn.cli import main
+    from ltlsyn.cli.main import main
 
     out = tmp_path / "ex1"
     assert main(["solve", EXAMPLE1, "--out", str(out), "--quiet"]) == 0
@@ -102,7 +102,7 @@ def test_cli_solve_writes_outputs(tmp_path):
 
 
 def test_cli_refuses_foreign_directory(tmp_path, capsys):
-    from ltlsyn.cli import main
+    from ltlsyn.cli.main import main
 
     (tmp_path / "notes.txt").write_text("mine")
     assert main(["solve", EXAMPLE1, "--out", str(tmp_path), "--quiet"]) == 2
@@ -112,7 +112,7 @@ def test_cli_refuses_foreign_directory(tmp_path, capsys):
 
 
 def test_cli_time_limit(tmp_path, capsys):
-    from ltlsyn.cli import main
+    from ltlsyn.cli.main import main
 
     status = main(["solve", EXAMPLE1, "--out", str(tmp_path / "o"), "--time-limit", "0.001"])
     assert status == 2

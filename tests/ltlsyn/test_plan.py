@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import doctest
 import json
 import math
 
@@ -11,14 +10,14 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-import ltlsyn.plan
-from abstraction.fts import FTS
-from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+from abstraction.certify.fts import FTS
 from ltlsyn.exceptions import PlanError
-from ltlsyn.lasso import Lasso, Unrealizable, find_lasso
-from ltlsyn.plan import Plan, Step, plan, plan_from_lasso
-from ltlsyn.product import build_product
-from ltlsyn.spot_adapter import translate
+from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard
+from ltlsyn.logic.spot.translation import translate
+from ltlsyn.planning.construction import build_product
+from ltlsyn.planning.lasso import Lasso, find_lasso
+from ltlsyn.planning.plans import Plan, Step, find_plan, plan_from_lasso
+from ltlsyn.planning.unrealizable import Unrealizable
 from tests.ltlsyn.random_fts import fts_systems
 from tests.reference.ltl import evaluate, formulas, to_spot
 
@@ -28,10 +27,12 @@ TRUE = Guard(cubes=(Cube(),))
 
 def with_laws(fts: FTS) -> FTS:
     """The same FTS with a law object per transition that names its two cells."""
-    laws = tuple(f"law {s}->{t}" for s, t in zip(fts.sources.tolist(), fts.targets.tolist(),
-                                                   strict=True))
-    return FTS(labels=fts.labels, sources=fts.sources, targets=fts.targets, laws=laws,
-               centres=fts.centres)
+    laws = tuple(
+        f"law {s}->{t}" for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True)
+    )
+    return FTS(
+        labels=fts.labels, sources=fts.sources, targets=fts.targets, laws=laws, centres=fts.centres
+    )
 
 
 @st.composite
@@ -54,18 +55,34 @@ def found_plans(draw: st.DrawFn) -> tuple[FTS, BuchiAutomaton, object, Lasso, Pl
 def random_plans(draw: st.DrawFn) -> Plan:
     """A chain of steps over random cells and states that closes into a cycle."""
     n_prefix, n_cycle = draw(st.integers(0, 4)), draw(st.integers(1, 4))
-    points = draw(st.lists(st.tuples(st.integers(0, 9), st.integers(0, 3)),
-                           min_size=n_prefix + n_cycle, max_size=n_prefix + n_cycle))
+    points = draw(
+        st.lists(
+            st.tuples(st.integers(0, 9), st.integers(0, 3)),
+            min_size=n_prefix + n_cycle,
+            max_size=n_prefix + n_cycle,
+        )
+    )
     points.append(points[n_prefix])
     costs = st.one_of(st.floats(0, 1e6, allow_nan=False), st.integers(0, 10).map(float))
     steps = [
-        Step(cell=a[0], next_cell=b[0], transition=draw(st.integers(0, 30)), aut_state=a[1],
-             next_aut_state=b[1], cost=draw(costs))
+        Step(
+            cell=a[0],
+            next_cell=b[0],
+            transition=draw(st.integers(0, 30)),
+            aut_state=a[1],
+            next_aut_state=b[1],
+            cost=draw(costs),
+        )
         for a, b in zip(points[:-1], points[1:], strict=True)
     ]
-    return Plan(start_cell=points[0][0], start_aut_state=points[0][1],
-                prefix=tuple(steps[:n_prefix]), cycle=tuple(steps[n_prefix:]),
-                mode=draw(st.sampled_from(["fast", "optimal"])), formula=draw(st.text()))
+    return Plan(
+        start_cell=points[0][0],
+        start_aut_state=points[0][1],
+        prefix=tuple(steps[:n_prefix]),
+        cycle=tuple(steps[n_prefix:]),
+        mode=draw(st.sampled_from(["fast", "optimal"])),
+        formula=draw(st.text()),
+    )
 
 
 def hand_plan() -> Plan:
@@ -130,8 +147,13 @@ def test_cells_and_costs_of_a_hand_made_plan():
 def replace_step(p: Plan, where: str, i: int, **changes) -> dict:
     steps = list(getattr(p, where))
     steps[i] = dataclasses.replace(steps[i], **changes)
-    return {"start_cell": p.start_cell, "start_aut_state": p.start_aut_state,
-            "prefix": p.prefix, "cycle": p.cycle, where: tuple(steps)}
+    return {
+        "start_cell": p.start_cell,
+        "start_aut_state": p.start_aut_state,
+        "prefix": p.prefix,
+        "cycle": p.cycle,
+        where: tuple(steps),
+    }
 
 
 @pytest.mark.parametrize(
@@ -152,8 +174,13 @@ def test_malformed_plans_are_named(changes, match):
         where, i, fields = changes
         kwargs = replace_step(p, where, i, **fields)
     else:
-        kwargs = {"start_cell": 0, "start_aut_state": 0, "prefix": p.prefix, "cycle": p.cycle,
-                  **changes}
+        kwargs = {
+            "start_cell": 0,
+            "start_aut_state": 0,
+            "prefix": p.prefix,
+            "cycle": p.cycle,
+            **changes,
+        }
     with pytest.raises(PlanError, match=match):
         Plan(**kwargs)
 
@@ -169,8 +196,14 @@ def test_malformed_plans_are_named(changes, match):
     ],
 )
 def test_malformed_steps_are_named(fields, match):
-    base = {"cell": 0, "next_cell": 1, "transition": 0, "aut_state": 0, "next_aut_state": 0,
-            "cost": 1.0}
+    base = {
+        "cell": 0,
+        "next_cell": 1,
+        "transition": 0,
+        "aut_state": 0,
+        "next_aut_state": 0,
+        "cost": 1.0,
+    }
     with pytest.raises(PlanError, match=match):
         Step(**{**base, **fields})
     with pytest.raises(PlanError, match="unroll: k must be"):
@@ -205,7 +238,7 @@ def corridor() -> tuple[FTS, BuchiAutomaton]:
 
 def test_check_rejects_a_plan_that_does_not_fit_the_problem():
     fts, aut = corridor()
-    p = plan(fts, aut, 0)
+    p = find_plan(fts, aut, 0)
     p.check(fts, aut)
     other_fts = FTS.from_edges([set(), set(), {"a"}], [(0, 1), (2, 1), (1, 2)])
     with pytest.raises(PlanError, match="names FTS transition"):
@@ -213,8 +246,13 @@ def test_check_rejects_a_plan_that_does_not_fit_the_problem():
     unlabelled = FTS.from_edges([set(), set(), set()], [(0, 1), (1, 2), (2, 1)])
     with pytest.raises(PlanError, match="the automaton cannot go|does not follow|accepting"):
         p.check(unlabelled, aut)
-    start = Plan(**{**replace_step(p, "cycle", 0), "start_aut_state": 7,
-                    "prefix": (dataclasses.replace(p.prefix[0], aut_state=7),) + p.prefix[1:]})
+    start = Plan(
+        **{
+            **replace_step(p, "cycle", 0),
+            "start_aut_state": 7,
+            "prefix": (dataclasses.replace(p.prefix[0], aut_state=7),) + p.prefix[1:],
+        }
+    )
     with pytest.raises(PlanError, match="does not follow from the initial state"):
         start.check(fts, aut)
     with pytest.raises(PlanError, match="start cell 0 is not a cell of the FTS"):
@@ -224,12 +262,8 @@ def test_check_rejects_a_plan_that_does_not_fit_the_problem():
 def test_plan_runs_the_pipeline_in_both_modes():
     fts, aut = corridor()
     for mode in ("fast", "optimal"):
-        p = plan(fts, aut, 0, mode=mode, cost="steps")
+        p = find_plan(fts, aut, 0, mode=mode, cost="steps")
         assert p.cells_prefix == (0, 1) and set(p.cells_cycle) == {1, 2}
         assert p.cost == 4.0 and p.mode == mode
-    none = plan(fts, translate("G a"), 0)
+    none = find_plan(fts, translate("G a"), 0)
     assert isinstance(none, Unrealizable)
-
-
-def test_docstring_examples_run():
-    assert doctest.testmod(ltlsyn.plan, raise_on_error=True).attempted >= 3

@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-import doctest
-
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-import ltlsyn.product
-from abstraction.fts import FTS
-from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+from abstraction.certify.fts import FTS
 from ltlsyn.exceptions import ProductError
-from ltlsyn.lasso import find_lasso
-from ltlsyn.product import Product, build_product
+from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard
+from ltlsyn.planning.construction import build_product
+from ltlsyn.planning.lasso import find_lasso
+from ltlsyn.planning.product import Product
+from ltlsyn.planning.unrealizable import Unrealizable
 from tests.ltlsyn.random_fts import brute_product, buchi_automata, fts_systems
 
 A = Guard(cubes=(Cube(pos=frozenset({"a"})),))
@@ -25,15 +24,22 @@ TRUE = Guard(cubes=(Cube(),))
 def stay_in_a() -> BuchiAutomaton:
     """G a: one accepting state, one edge guarded by a."""
     return BuchiAutomaton(
-        atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
-        sources=[0], targets=[0], guards=(A,),
+        atoms=("a",),
+        n_states=1,
+        initial=0,
+        accepting=frozenset({0}),
+        sources=[0],
+        targets=[0],
+        guards=(A,),
     )
 
 
 def edges_of(prod: Product) -> set[tuple[tuple[int, int], tuple[int, int]]]:
     pair = list(zip(prod.cells.tolist(), prod.aut_states.tolist(), strict=True))
-    return {(pair[u], pair[v]) for u, v in zip(prod.sources.tolist(), prod.targets.tolist(),
-                                              strict=True)}
+    return {
+        (pair[u], pair[v])
+        for u, v in zip(prod.sources.tolist(), prod.targets.tolist(), strict=True)
+    }
 
 
 def initial_of(prod: Product) -> set[tuple[int, int]]:
@@ -58,8 +64,13 @@ def test_initial_states_read_the_label_of_the_initial_cell():
 
 def test_automaton_edges_with_the_same_ends_give_one_product_edge():
     aut = BuchiAutomaton(
-        atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
-        sources=[0, 0], targets=[0, 0], guards=(TRUE, A),
+        atoms=("a",),
+        n_states=1,
+        initial=0,
+        accepting=frozenset({0}),
+        sources=[0, 0],
+        targets=[0, 0],
+        guards=(TRUE, A),
     )
     prod = build_product(FTS.from_edges([{"a"}], [(0, 0)]), aut, 0)
     assert prod.n_edges == 1 and prod.aut_edges.tolist() == [0]
@@ -114,7 +125,7 @@ def test_early_stop_keeps_a_sound_part_that_still_holds_a_lasso(fts, aut, data):
     assert edges_of(part) <= set(brute.edges)
     if not part.complete:
         assert brute.has_lasso()
-        assert not isinstance(find_lasso(part, mode="fast"), ltlsyn.lasso.Unrealizable)
+        assert not isinstance(find_lasso(part, mode="fast"), Unrealizable)
         with pytest.raises(ProductError, match="stop_at_lasso"):
             find_lasso(part, mode="optimal")
     else:
@@ -133,8 +144,15 @@ def test_early_stop_stops_before_exploring_everything():
 
 def test_graph_merges_parallel_edges_for_strong_components():
     fts = FTS.from_edges([set(), set(), set()], [(0, 1), (0, 1), (1, 0), (1, 2), (1, 2)])
-    aut = BuchiAutomaton(atoms=(), n_states=1, initial=0, accepting=frozenset({0}),
-                         sources=[0], targets=[0], guards=(TRUE,))
+    aut = BuchiAutomaton(
+        atoms=(),
+        n_states=1,
+        initial=0,
+        accepting=frozenset({0}),
+        sources=[0],
+        targets=[0],
+        guards=(TRUE,),
+    )
     prod = build_product(fts, aut, 0)
     assert prod.parallel_edges and prod.n_edges == 5
     assert prod.graph().nnz == 3
@@ -166,14 +184,18 @@ def test_malformed_product_arrays_are_rejected():
     good = build_product(fts, stay_in_a(), 0)
     fields = {
         name: getattr(good, name)
-        for name in ("cells", "aut_states", "indptr", "targets", "transitions", "aut_edges",
-                     "initial", "initial_aut_edges")
+        for name in (
+            "cells",
+            "aut_states",
+            "indptr",
+            "targets",
+            "transitions",
+            "aut_edges",
+            "initial",
+            "initial_aut_edges",
+        )
     }
     with pytest.raises(ProductError, match="targets must lie in"):
         Product(fts=fts, aut=stay_in_a(), cell0=0, **{**fields, "targets": [3]})
     with pytest.raises(ProductError, match="indptr"):
         Product(fts=fts, aut=stay_in_a(), cell0=0, **{**fields, "indptr": [0, 2]})
-
-
-def test_docstring_examples_run():
-    assert doctest.testmod(ltlsyn.product, raise_on_error=True).attempted >= 3

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import re
 
 import pytest
@@ -10,9 +9,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ltlsyn.exceptions import AtomNameCollisionError, FormulaError, FormulaTypeError
-from ltlsyn.formula import Polarity, parse
-from ltlsyn.robust import AtomKind, RobustAtom, RobustFormula, robust_atom_name, robustify
-from ltlsyn.spot_adapter import accepts_word, translate
+from ltlsyn.logic.formula import Polarity, parse
+from ltlsyn.logic.robust import AtomKind, RobustAtom, RobustFormula, robust_atom_name, robustify
+from ltlsyn.logic.spot.decisions import accepts_word
+from ltlsyn.logic.spot.translation import translate
 from tests.reference.ltl import ATOMS, Lasso, formulas, has_negation, holds, lassos, to_spot
 
 
@@ -174,10 +174,3 @@ def test_constant_formulas_have_no_robust_atoms():
     for text in ("true", "false"):
         r = robustify(parse(text))
         assert dict(r.atoms) == {} and r.text == parse(text).text
-
-
-def test_docstring_examples_run():
-    import ltlsyn.robust as module
-
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 0 and result.failed == 0

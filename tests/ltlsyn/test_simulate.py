@@ -6,23 +6,24 @@ import pytest
 from hypothesis import given, settings
 from scipy.integrate import solve_ivp
 
-from abstraction.dynamics import InputAffine, single_integrator
-from abstraction.fts import FTS
-from abstraction.laws import AffineLaw, FunctionLaw
-from ltlsyn.delays import ConstantDelay, UniformDelay
+from abstraction.certify.fts import FTS
+from abstraction.dynamics.function_law import FunctionLaw
+from abstraction.dynamics.laws import AffineLaw
+from abstraction.dynamics.systems import InputAffine, single_integrator
 from ltlsyn.exceptions import SimulationError, TriggerError, ZenoError
-from ltlsyn.lyapunov import estimate_constants, lyapunov_constants
-from ltlsyn.run import periodic_baseline
-from ltlsyn.simulate import SimulationOptions, simulate, simulate_plan
-from ltlsyn.triggers import (
-    DeltaTrigger,
-    EventFunction,
-    PeriodicTrigger,
+from ltlsyn.execution.baseline import periodic_baseline
+from ltlsyn.execution.delays import ConstantDelay, UniformDelay
+from ltlsyn.execution.engine import SimulationOptions
+from ltlsyn.execution.linearization import estimate_constants
+from ltlsyn.execution.lyapunov import lyapunov_constants
+from ltlsyn.execution.simulation import simulate, simulate_plan
+from ltlsyn.execution.trigger_design import (
     TriggerDesign,
     delta_trigger,
     kappa_trigger,
     state_difference_trigger,
 )
+from ltlsyn.execution.triggers import DeltaTrigger, EventFunction, PeriodicTrigger
 from tests.ltlsyn.event_systems import (
     EPS,
     STRIP_PATH,

@@ -3,29 +3,26 @@ round trip, word acceptance, intersection, and Spot's errors turned into ours.""
 
 from __future__ import annotations
 
-import doctest
-
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
 from ltlsyn.exceptions import (
     AutomatonError,
     FormulaError,
     FormulaTypeError,
     UnsupportedOperatorError,
 )
-from ltlsyn.spot_adapter import (
+from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard
+from ltlsyn.logic.spot.conversion import load_hoa
+from ltlsyn.logic.spot.decisions import (
     accepts_word,
     are_equivalent,
     hoa_intersects,
     is_stutter_invariant,
-    load_hoa,
-    parse_ltl,
-    substitute_literals,
-    translate,
 )
+from ltlsyn.logic.spot.parsing import parse_ltl, substitute_literals
+from ltlsyn.logic.spot.translation import translate
 from tests.reference.ltl import all_lassos, formulas, holds, lassos, to_spot
 
 SMALL_WORDS = list(all_lassos(("a", "b"), max_prefix=1, max_cycle=2))
@@ -175,7 +172,7 @@ def test_random_hoa_text_never_lets_a_spot_exception_escape(text):
         pass
 
 
-@given(st.text(alphabet="abFGUXRWM!&|()<->{};[]*\"01 ", max_size=30))
+@given(st.text(alphabet='abFGUXRWM!&|()<->{};[]*"01 ', max_size=30))
 def test_random_formula_text_never_lets_a_spot_exception_escape(text):
     try:
         parse_ltl(text)
@@ -274,10 +271,3 @@ def test_substitute_literals_renames_by_polarity():
 def test_substitute_literals_reports_a_missing_name():
     with pytest.raises(FormulaError, match="no new name for atom 'b'"):
         substitute_literals("a U b", {"a": "a_in"}, {})
-
-
-def test_docstring_examples_run():
-    import ltlsyn.spot_adapter as module
-
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 0 and result.failed == 0

@@ -5,22 +5,24 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from abstraction.laws import AffineLaw, UnicycleLaw
+from abstraction.dynamics.laws import AffineLaw, UnicycleLaw
 from ltlsyn.exceptions import StabilityError, TriggerError
-from ltlsyn.lyapunov import LyapunovConstants, lyapunov_constants, unit_constants
-from ltlsyn.triggers import (
-    DeltaTrigger,
-    KappaTrigger,
-    PeriodicTrigger,
-    StateDifferenceTrigger,
+from ltlsyn.execution.lyapunov import LyapunovConstants, lyapunov_constants, unit_constants
+from ltlsyn.execution.trigger_design import (
     TriggerDesign,
     delta_trigger,
     kappa_bound,
     kappa_trigger,
-    state_difference_radius,
     state_difference_trigger,
 )
-from ltlsyn.tube import LookaheadCoordinates, StateCoordinates, coordinates_for
+from ltlsyn.execution.triggers import (
+    DeltaTrigger,
+    KappaTrigger,
+    PeriodicTrigger,
+    StateDifferenceTrigger,
+    state_difference_radius,
+)
+from ltlsyn.execution.tube import LookaheadCoordinates, StateCoordinates, coordinates_for
 from tests.ltlsyn.event_systems import (
     EPS,
     example1,
@@ -122,7 +124,7 @@ def test_kappa_bound_of_a_linear_system(case):
 
 def test_kappa_trigger_of_a_constant_law_never_fires():
     # a constant law: the held input equals the continuous one, δ ≡ 0, κ = 0
-    from ltlsyn.simulate import simulate
+    from ltlsyn.execution.simulation import simulate
 
     dyn, _, _ = example1()
     constant = AffineLaw(K=np.zeros((1, 2)), k=[0.3])
@@ -134,7 +136,7 @@ def test_kappa_trigger_of_a_constant_law_never_fires():
 
 
 def test_state_difference_radius_degenerate_cases():
-    from ltlsyn.triggers import state_difference_radius
+    from ltlsyn.execution.triggers import state_difference_radius
 
     # β = 0: the paper's relaxation is 0; the exact root of α r² = ε1 is used instead
     assert state_difference_radius(0.0, 4.0, 0.04) == pytest.approx(0.1)
@@ -180,7 +182,7 @@ def test_bad_trigger_parameters_raise(make, fragment):
 
 def test_design_with_lyapunov_constants_on_affine_and_nonlinear_laws():
     case_A = np.array([[0.0, 1.0], [-2.0, -1.0]])
-    from abstraction.dynamics import Affine
+    from abstraction.dynamics.systems import Affine
 
     dyn = Affine(A=case_A, B=np.array([[0.0], [1.0]]))
     law = AffineLaw(K=[[-1.0, -1.0]], k=[0.0])
@@ -275,7 +277,7 @@ def test_unit_constants_are_reused_by_designs():
 
 def test_design_horizon_and_auto_constants():
     fts_law = AffineLaw(K=np.zeros((2, 2)), k=[1.0, 0.0])  # constant velocity: K = 0
-    from abstraction.dynamics import single_integrator
+    from abstraction.dynamics.systems import single_integrator
 
     dyn = single_integrator(2, 2.0)
     x = np.array([0.2, 0.3])

@@ -1,0 +1,209 @@
+"""The ``ltlsyn solve`` and ``ltlsyn check`` subcommands (see :mod:`ltlsyn.cli`).
+
+``ltlsyn solve MODEL --out DIR`` runs the pipeline of DESIGN.md on a model file,
+prints a short summary with progress on the long stages, writes the outputs of
+:func:`ltlsyn.report.write_outputs`, and exits with
+
+- 0: the event-triggered trajectory satisfies the formula and the tube held,
+- 1: verification failed (the monitor found a violation, or the tube broke),
+- 2: bad input (one line on stderr naming the file, key and fix), or a limit hit,
+- 3: unrealizable on this abstraction (the reason and a hint are printed).
+
+``ltlsyn check MODEL`` validates a model without solving it: schema, geometry,
+formula, robust regions and the automaton.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from typing import Any
+
+from ltlsyn.cli.deadline import deadline
+from ltlsyn.exceptions import ResourceLimitError
+from ltlsyn.status import Status
+
+__all__ = [
+    "EXIT_SATISFIED",
+    "EXIT_VIOLATED",
+    "EXIT_UNREALIZABLE",
+    "add_solve_command",
+    "add_check_command",
+    "run_solve",
+    "run_check",
+]
+
+EXIT_SATISFIED = 0
+EXIT_VIOLATED = 1
+EXIT_UNREALIZABLE = 3
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return value
+
+
+def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
+    """Declare ``ltlsyn solve MODEL --out DIR [--force] [--time-limit S] …``."""
+    cmd = subparsers.add_parser(
+        "solve",
+        help="synthesize, execute event-triggered, and verify a model",
+        description=(
+            "Run the whole pipeline on a TOML model: eps-robust formula and Buchi automaton, "
+            "partition and certified local laws, product and accepting lasso, event-triggered "
+            "execution, and the independent monitor on the original regions. Exit status: "
+            "0 satisfied, 1 verification failed, 2 bad input, 3 unrealizable."
+        ),
+    )
+    cmd.add_argument("model", help="a model file (see models/README.md)")
+    cmd.add_argument("--out", required=True, metavar="DIR", help="directory for the results")
+    cmd.add_argument(
+        "--force",
+        action="store_true",
+        help="write into DIR even if it holds files ltlsyn did not write (nothing is deleted)",
+    )
+    cmd.add_argument(
+        "--time-limit",
+        type=positive_float,
+        metavar="S",
+        help="give up after S seconds (overrides limits.time_limit of the model)",
+    )
+    cmd.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    cmd.add_argument(
+        "--no-baseline",
+        action="store_true",
+        help="skip the search for the periodic sampling with the same tube error",
+    )
+    cmd.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    cmd.set_defaults(run=run_solve)
+
+
+def add_check_command(subparsers: argparse._SubParsersAction) -> None:
+    """Declare ``ltlsyn check MODEL``."""
+    cmd = subparsers.add_parser(
+        "check",
+        help="validate a model file without solving it",
+        description="Validate a model: keys, geometry, formula, robust regions, automaton.",
+    )
+    cmd.add_argument("model", help="a model file (see models/README.md)")
+    cmd.set_defaults(run=run_check)
+
+
+def _time_limit(seconds: float | None) -> Any:
+    """The ``--time-limit`` deadline (see :mod:`ltlsyn.deadline`)."""
+
+    def error() -> ResourceLimitError:
+        return ResourceLimitError(
+            f"time limit of {seconds:g} s reached; raise --time-limit (limits.time_limit) or "
+            "coarsen the abstraction (abstraction.max_cell_size)"
+        )
+
+    return deadline(seconds, error)
+
+
+def _load(path: str) -> Any:
+    from ltlsyn.io.convert import problem_from_model
+    from ltlsyn.io.model import load_model
+
+    return problem_from_model(load_model(path))
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    """Run ``ltlsyn solve``; returns the exit status."""
+    from dataclasses import replace
+
+    from ltlsyn.io.output import OutputDir
+    from ltlsyn.io.report import write_outputs
+    from ltlsyn.pipeline import solve
+
+    say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
+    problem = _load(args.model)
+    limit = args.time_limit if args.time_limit is not None else problem.limits.time_limit
+    if args.time_limit is not None:
+        problem = replace(problem, limits=replace(problem.limits, time_limit=args.time_limit))
+    out = OutputDir(args.out, force=args.force)
+    say(f"{problem.name}: {problem.formula.text}   (ε = {problem.eps:g})")
+    say(f"  robust formula  {problem.robust.text}")
+    clock = {"t": time.perf_counter()}
+
+    def progress(stage: str) -> None:
+        clock["t"] = time.perf_counter()
+        say(f"  {stage} …")
+
+    with _time_limit(limit):
+        solution = solve(problem, progress=progress, baseline=not args.no_baseline)
+        write_outputs(solution, out, figures=not args.no_figures)
+    _print_summary(solution, say)
+    say(f"  results in {out.path}/")
+    if solution.status is Status.UNREALIZABLE:
+        return EXIT_UNREALIZABLE
+    return EXIT_SATISFIED if solution.status is Status.SATISFIED else EXIT_VIOLATED
+
+
+def _print_summary(solution: Any, say: Any) -> None:
+    from ltlsyn.io.report import build_report
+
+    data = build_report(solution)
+    if data["abstraction"]:
+        a = data["abstraction"]
+        say(
+            f"  abstraction     {a['cells']} cells, {a['transitions']} certified transitions "
+            f"({a['seconds']:.2f} s)"
+        )
+    aut, prod = data["automaton"], data.get("product")
+    say(f"  automaton       {aut['states']} states, {aut['edges']} edges")
+    if prod:
+        say(f"  product         {prod['states']} states, {prod['edges']} edges")
+    if solution.status is Status.UNREALIZABLE:
+        reason = data.get("unrealizable") or {}
+        say(f"  UNREALIZABLE    {reason.get('reason', '')}")
+        if reason.get("hint"):
+            say(f"  hint            {reason['hint']}")
+        return
+    if data.get("plan"):
+        plan = data["plan"]
+        say(
+            f"  plan            {len(plan['prefix'])} prefix steps, {len(plan['cycle'])} cycle "
+            f"steps, cost {plan['cost']:.3g}"
+        )
+    sim = data["simulation"]
+    periodic = ""
+    if sim["periodic_equivalent_events"] is not None:
+        periodic = f" (periodic sampling needs {sim['periodic_equivalent_events']} for that tube)"
+    say(f"  events          {sim['events']}{periodic}")
+    say(
+        f"  tube error      {sim['tube_error']:.4g} ≤ ε = {sim['tube_radius']:g}: "
+        f"{'held' if sim['tube_held'] else 'BROKEN'} ({sim['tube_coordinates']})"
+    )
+    if sim["reference_satisfies_robust_formula"] is not None:
+        ok = sim["reference_satisfies_robust_formula"]
+        say(f"  given feedback  reference {'satisfies' if ok else 'VIOLATES'} the robust formula")
+    say(
+        f"  monitor         formula {'satisfied' if sim['satisfied'] else 'VIOLATED'} "
+        "on the original regions"
+    )
+    say(f"  status          {solution.status}")
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """Run ``ltlsyn check``: validate without solving; returns the exit status."""
+    from ltlsyn.pipeline import robust_automaton
+
+    problem = _load(args.model)
+    regions = problem.robust_regions()
+    problem.contracted_workspace()
+    aut = robust_automaton(problem)
+    mode = "verify the given feedback" if problem.feedback is not None else "synthesize"
+    print(f"{problem.source}: ok — {problem.name}, {problem.dyn.n}-D state, {mode}")
+    print(f"  formula         {problem.formula.text}")
+    print(f"  robust formula  {problem.robust.text}")
+    print(f"  robust regions  {', '.join(sorted(regions))}")
+    print(f"  automaton       {aut.n_states} states, {aut.n_edges} edges")
+    return 0

@@ -1,0 +1,455 @@
+"""The segment engine behind :mod:`ltlsyn.simulate`.
+
+One :class:`Engine` per run integrates the reference and the event-triggered loop
+together (state ``z = (x, x_e)``) with ``scipy.integrate.solve_ivp``, one call per
+*segment*: a stretch with a fixed held input and a fixed set of terminal events —
+the trigger (``g`` falls to 0), the exit facet of a plan step (crossed outward), the
+arrival of a delayed sample, the end of the leg.  Events are located by solve_ivp's
+root finding.
+
+Missed events.  solve_ivp only sees sign changes between its step ends; a trigger
+function that dips below zero and recovers inside one step is skipped.  After every
+segment the event functions are re-evaluated on a fine grid of the dense output
+(``check_per_step`` interior points per solver step); a violation before the
+segment's end is located by ``brentq`` on the dense output, the segment is cut there
+and the event taken (counted in :attr:`~ltlsyn.run.Run.recovered_events`).  Nothing
+is skipped silently; a dip narrower than the grid can still escape, which is the
+limit of any sampled check.
+
+Restarts.  Right after a sample the trigger is positive by construction (δ = 0, the
+state difference is 0).  At each segment start the event functions are evaluated
+first: a trigger already ≤ 0 is an immediate event (a zero interval, which the Zeno
+guard reports), an exit facet already crossed ends the leg at once.  Otherwise every
+function has a strict sign at the start, so solve_ivp cannot fire at once.
+
+Zeno guard.  A triggered sample closer than ``zeno_floor`` to the previous one raises
+:class:`~ltlsyn.exceptions.ZenoError` naming the time and the state.
+
+Delays.  A sample taken at ``t_k`` is applied at ``t_k + Δ_k`` (``Δ`` drawn from the
+delay model; the initial sample is applied at once); the previous input is held
+meanwhile, samples overtaken by a newer one are discarded, and the trigger cannot
+fire while a sample is in flight: if it is due when the sample arrives, a new sample
+is taken then (kind ``"late"``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from ltlsyn.exceptions import (
+    MissedEventError,
+    ResourceLimitError,
+    SimulationError,
+    TriggerError,
+    ZenoError,
+)
+from ltlsyn.execution.runs import DenseTrajectory, LegRecord, Run
+from ltlsyn.execution.trigger_design import TriggerDesign
+
+__all__ = ["SimulationOptions", "Leg", "Engine"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimulationOptions:
+    """Integrator and guard settings.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        solve_ivp tolerances (the defaults of the model files).
+    method : str
+        solve_ivp method with dense output (``"RK45"``, ``"DOP853"``, …).
+    max_step : float
+        solve_ivp's largest step.
+    check_per_step : int
+        Interior re-check points per solver step (≥ 1).
+    zeno_floor : float
+        Smallest allowed inter-event time of a triggered sample.
+    max_events : int
+        Stop with :class:`~ltlsyn.exceptions.ResourceLimitError` beyond this many samples.
+    self_loop_time : float
+        Time spent on a self-loop step of a plan.
+    step_timeout : float
+        Safety factor on a plan step's time limit ``T_e (1 + ε/h)`` (``T_e`` the FTS time
+        bound, ``h`` the height of the cell over its exit facet): a step that has not
+        crossed its exit facet by then is an error.  The limit is also the horizon of
+        ``constants="horizon"`` (``max_step_time`` when the FTS has no time bound).
+    max_step_time : float
+        Step time limit when the FTS has no time bound.
+    """
+
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    method: str = "RK45"
+    max_step: float = math.inf
+    check_per_step: int = 4
+    zeno_floor: float = 1e-7
+    max_events: int = 100_000
+    self_loop_time: float = 5.0
+    step_timeout: float = 1.5
+    max_step_time: float = 1000.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "rtol",
+            "atol",
+            "max_step",
+            "zeno_floor",
+            "self_loop_time",
+            "step_timeout",
+            "max_step_time",
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not value > 0 or math.isnan(value):
+                raise TriggerError(f"SimulationOptions: {name} = {value!r} must be a number > 0")
+        if not isinstance(self.check_per_step, int) or self.check_per_step < 1:
+            raise TriggerError("SimulationOptions: check_per_step must be an integer ≥ 1")
+        if not isinstance(self.max_events, int) or self.max_events < 1:
+            raise TriggerError("SimulationOptions: max_events must be an integer ≥ 1")
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One law to execute: until its exit facet is crossed, or for ``duration``."""
+
+    law: Any
+    duration: float
+    must_exit: bool
+    plane: tuple[np.ndarray, float] | None = None
+    cell: int | None = None
+    next_cell: int | None = None
+    transition: int | None = None
+
+
+@dataclass
+class _Sample:
+    index: int
+    time: float
+    state: np.ndarray
+    kind: str
+    arrival: float
+    law: Any
+
+
+@dataclass(frozen=True)
+class _Check:
+    """A terminal event of a segment: ``value(t, z)`` crossing 0 in ``direction``."""
+
+    kind: str
+    direction: int
+    value: Callable[[float, np.ndarray], float]
+    values: Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _first_violation(
+    checks: Sequence[_Check], grid: np.ndarray, z_grid: np.ndarray, t_end: float
+) -> tuple[int, int] | None:
+    """(check index, grid index) of the earliest strict violation before ``t_end``."""
+    time_tol = 1e-10 * max(1.0, abs(t_end))
+    inner = grid < t_end - time_tol
+    inner[0] = False
+    best: tuple[int, int] | None = None
+    for c, check in enumerate(checks):
+        signed = check.values(grid, z_grid.T) * check.direction
+        value_tol = 1e-9 * max(1.0, abs(float(signed[0])))
+        bad = np.nonzero(inner & (signed > value_tol))[0]
+        if bad.size and (best is None or bad[0] < best[1]):
+            best = (c, int(bad[0]))
+    return best
+
+
+def _locate(
+    checks: Sequence[_Check], missed: tuple[int, int], grid: np.ndarray, dense: Any
+) -> tuple[float, str]:
+    """Root of the missed event on the dense output, between two grid points."""
+    c, j = missed
+    check = checks[c]
+
+    def value(s: float) -> float:
+        return check.value(s, dense(s))
+
+    a, b = float(grid[j - 1]), float(grid[j])
+    fa, fb = value(a), value(b)
+    if fa == 0.0:
+        return a, check.kind
+    if fa * fb > 0.0:
+        raise MissedEventError(
+            f"a {check.kind} event between t = {a:.9g} and {b:.9g} could not be bracketed on "
+            "the dense output; lower rtol or raise check_per_step"
+        )
+    root = brentq(value, a, b, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+    return float(root), check.kind
+
+
+class Engine:
+    """One run: mutable bookkeeping behind :func:`simulate` and :func:`simulate_plan`."""
+
+    def __init__(self, dyn: Any, trigger: Any, delays: Any, coords: Any, opts: SimulationOptions):
+        self.dyn, self.trigger, self.coords, self.opts = dyn, trigger, coords, opts
+        self.draw = delays.sampler() if delays is not None else None
+        self.n = int(dyn.n)
+        self.samples: list[_Sample] = []
+        self.pending: list[_Sample] = []
+        self.applied_index = -1
+        self.u_applied: np.ndarray | None = None
+        self.event_fn: Callable[[float, np.ndarray], float] | None = None
+        self.active_trigger: Any = None
+        self.times: list[np.ndarray] = []
+        self.blocks: list[np.ndarray] = []
+        self.segments: list[tuple[float, float, Any]] = []
+        self.legs: list[LegRecord] = []
+        self.recovered = 0
+        self.leg_start = True
+        self.last_step: float | None = None
+
+    # -- samples -----------------------------------------------------------------
+    def take_sample(self, t: float, x_e: np.ndarray, kind: str, law: Any) -> None:
+        """Send ``x_e`` at ``t`` (Zeno guard, delay draw, trigger re-bound to it)."""
+        if len(self.samples) >= self.opts.max_events:
+            raise ResourceLimitError(
+                f"simulation: more than max_events = {self.opts.max_events} samples "
+                f"by t = {t:.6g}; "
+                "raise SimulationOptions.max_events or shorten the horizon"
+            )
+        if kind in ("trigger", "late") and self.samples:
+            gap = t - self.samples[-1].time
+            if gap < self.opts.zeno_floor:
+                raise ZenoError(
+                    f"Zeno guard: inter-event time {gap:.3g} < zeno_floor "
+                    f"{self.opts.zeno_floor:.3g} at t = {t:.9g}, "
+                    f"x_e = {np.round(x_e, 9).tolist()} ({self.active_trigger.describe()}); "
+                    "the trigger threshold is (nearly) zero here — check ε, the constants and "
+                    "the law near this state"
+                )
+        delay = 0.0 if (self.draw is None or kind == "initial") else float(self.draw())
+        if not (np.isfinite(delay) and delay >= 0.0):
+            raise TriggerError(f"delay model produced {delay!r}; delays must be finite and ≥ 0")
+        sample = _Sample(len(self.samples), t, x_e.copy(), kind, t + delay, law)
+        self.samples.append(sample)
+        self.event_fn = self.active_trigger.event_function(
+            self.dyn, law, t, sample.state, coordinates=self.coords
+        )
+        if delay == 0.0:
+            self.apply(sample)
+        else:
+            self.pending.append(sample)
+
+    def apply(self, sample: _Sample) -> None:
+        """The controller receives ``sample``; older samples than the applied one are dropped."""
+        if sample.index > self.applied_index:
+            self.applied_index = sample.index
+            self.u_applied = np.asarray(sample.law(sample.state), dtype=float).reshape(-1)
+
+    # -- recording ---------------------------------------------------------------
+    def record(self, t: np.ndarray, z: np.ndarray, dense: Any) -> None:
+        """Keep a segment's grid times, states and dense output for the :class:`~ltlsyn.run.Run`."""
+        self.segments.append((float(t[0]), float(t[-1]), dense))
+        # A segment's first point repeats the previous segment's last one, except at
+        # the start of a leg, where the reference has just restarted.
+        skip = 0 if self.leg_start else 1
+        self.leg_start = False
+        self.times.append(t[skip:])
+        self.blocks.append(z[:, skip:].T)
+
+    # -- one segment -------------------------------------------------------------
+    def _checks(self, plane: Any) -> list[_Check]:
+        n = self.n
+        checks = []
+        if not self.pending:  # the trigger is armed only when no sample is in flight
+            g = self.event_fn
+            checks.append(
+                _Check(
+                    "trigger", -1, lambda s, z: g(s, z[n:]), lambda s, zs: g.values(s, zs[:, n:])
+                )
+            )
+        if plane is not None:
+            normal, offset = plane
+            cmap = self.coords.map
+            checks.append(
+                _Check(
+                    "exit",
+                    +1,
+                    lambda s, z: float(normal @ cmap(z[n:])) - offset,
+                    lambda s, zs: cmap(zs[:, n:]) @ normal - offset,
+                )
+            )
+        return checks
+
+    def segment(
+        self, law: Any, t0: float, z0: np.ndarray, t_stop: float, plane: Any
+    ) -> tuple[float, np.ndarray, str]:
+        """Integrate from ``(t0, z0)`` to the first event or ``t_stop``: ``(t, z, kind)``."""
+        dyn, n = self.dyn, self.n
+        u_held = self.u_applied
+        checks = self._checks(plane)
+        for check in checks:
+            if check.value(t0, z0) * check.direction >= 0.0:
+                return t0, z0, check.kind
+        if t_stop <= t0:
+            return t0, z0, "stop"
+
+        def rhs(s: float, z: np.ndarray) -> np.ndarray:
+            x, x_e = z[:n], z[n:]
+            u = np.asarray(law(x), dtype=float).reshape(-1)
+            return np.concatenate((dyn.rhs(s, x, u), dyn.rhs(s, x_e, u_held)))
+
+        events = []
+        for check in checks:
+            fn = check.value
+            fn.terminal = True  # type: ignore[attr-defined]
+            fn.direction = check.direction  # type: ignore[attr-defined]
+            events.append(fn)
+        opts = self.opts
+        first_step = None
+        if self.last_step is not None:
+            first_step = min(self.last_step, t_stop - t0)
+        sol = solve_ivp(
+            rhs,
+            (t0, t_stop),
+            z0,
+            method=opts.method,
+            events=events or None,
+            dense_output=True,
+            rtol=opts.rtol,
+            atol=opts.atol,
+            max_step=opts.max_step,
+            first_step=first_step,
+        )
+        if sol.status == -1:
+            raise SimulationError(
+                f"integrator failed on [{t0:.6g}, {t_stop:.6g}] from x_e = {z0[n:].tolist()}: "
+                f"{sol.message}; lower rtol/atol or check the dynamics"
+            )
+        if sol.t.size > 2:  # the last step may be cut short by an event or t_stop
+            self.last_step = float(sol.t[-2] - sol.t[-3])
+        t_end, kind = float(sol.t[-1]), "stop"
+        if sol.status == 1:
+            hits = [(float(te[0]), i) for i, te in enumerate(sol.t_events) if te.size]
+            t_end, which = min(hits)
+            kind = checks[which].kind
+        grid = self._grid(sol.t, t0, t_end)
+        z_grid = sol.sol(grid)
+        if not np.all(np.isfinite(z_grid)):
+            raise SimulationError(
+                f"non-finite state on [{t0:.6g}, {t_end:.6g}]; the dynamics blow up"
+            )
+        missed = _first_violation(checks, grid, z_grid, t_end)
+        if missed is not None:
+            t_end, kind = _locate(checks, missed, grid, sol.sol)
+            self.recovered += 1
+            keep = grid < t_end
+            grid = np.append(grid[keep], t_end)
+            z_grid = np.column_stack((z_grid[:, keep], sol.sol(t_end)))
+        z_end = z_grid[:, -1].copy()
+        self.record(grid, z_grid, sol.sol)
+        return t_end, z_end, kind
+
+    def _grid(self, steps: np.ndarray, t0: float, t_end: float) -> np.ndarray:
+        steps = steps[steps < t_end]
+        k = self.opts.check_per_step + 1
+        frac = np.arange(k) / k
+        if steps.size:
+            ends = np.append(steps[1:], t_end)
+            grid = (steps[:, None] + (ends - steps)[:, None] * frac[None, :]).ravel()
+        else:
+            grid = np.array([t0])
+        return np.append(grid, t_end)
+
+    # -- the whole run -----------------------------------------------------------
+    def run(
+        self, legs: Sequence[Leg], x0: np.ndarray, t0: float, design: Any, eps: float | None
+    ) -> Run:
+        """Execute ``legs`` from ``x0`` at ``t0`` with the trigger (or design) ``design``."""
+        n = self.n
+        x_e = np.array(x0, dtype=float)
+        z = np.concatenate((x_e, x_e))
+        t = float(t0)
+        description = ""
+        for index, leg in enumerate(legs):
+            self.active_trigger = (
+                design.for_law(
+                    self.dyn, leg.law, t, z[n:], coordinates=self.coords, horizon=leg.duration
+                )
+                if isinstance(design, TriggerDesign)
+                else design
+            )
+            if index == 0:
+                description = self.active_trigger.describe()
+            z = np.concatenate((z[n:], z[n:]))  # the reference restarts from x_e
+            self.leg_start = True
+            self.take_sample(t, z[n:], "initial" if index == 0 else "switch", leg.law)
+            start, deadline, exited = t, t + leg.duration, False
+            while True:
+                arrival = min((s.arrival for s in self.pending), default=math.inf)
+                t_stop = min(deadline, arrival)
+                t, z, kind = self.segment(leg.law, t, z, t_stop, leg.plane)
+                if kind == "stop":
+                    if t >= arrival:
+                        kind = "arrival"
+                    elif t >= deadline:
+                        kind = "deadline"
+                    else:  # pragma: no cover - solve_ivp ends only at t_stop or an event
+                        raise SimulationError(f"segment ended early at t = {t:.9g}")
+                if kind == "arrival":
+                    due = [s for s in self.pending if s.arrival <= t]
+                    self.pending = [s for s in self.pending if s.arrival > t]
+                    for s in sorted(due, key=lambda s: s.index):
+                        self.apply(s)
+                    if not self.pending and self.event_fn(t, z[n:]) <= 0.0:
+                        self.take_sample(t, z[n:], "late", leg.law)
+                    continue
+                if kind == "trigger":
+                    self.take_sample(t, z[n:], "trigger", leg.law)
+                    continue
+                exited = kind == "exit"
+                if kind == "deadline" and leg.must_exit:
+                    raise SimulationError(
+                        f"plan step {index} (cell {leg.cell} → {leg.next_cell}) did not cross "
+                        f"its exit facet within {leg.duration:.4g} (t = {t:.6g}, "
+                        f"x_e = {z[n:].tolist()}); the event-triggered state left the law's "
+                        "region — lower ε or refine"
+                    )
+                break
+            self.legs.append(
+                LegRecord(
+                    index=index,
+                    start=start,
+                    end=t,
+                    cell=leg.cell,
+                    next_cell=leg.next_cell,
+                    transition=leg.transition,
+                    exited=exited,
+                    trigger=self.active_trigger.describe(),
+                )
+            )
+        return self._result(description, eps)
+
+    def _result(self, description: str, eps: float | None) -> Run:
+        n = self.n
+        times = np.concatenate(self.times) if self.times else np.zeros(0)
+        z = np.vstack(self.blocks) if self.blocks else np.zeros((0, 2 * n))
+        reference, states = z[:, :n], z[:, n:]
+        diff = self.coords.map(reference) - self.coords.map(states)
+        return Run(
+            times=times,
+            reference=reference,
+            states=states,
+            tube_errors=np.linalg.norm(diff, axis=1) if times.size else np.zeros(0),
+            tube_coordinates=self.coords.name,
+            sample_times=np.array([s.time for s in self.samples]),
+            sample_states=np.array([s.state for s in self.samples]).reshape(-1, n),
+            sample_kinds=tuple(s.kind for s in self.samples),
+            arrival_times=np.array([s.arrival for s in self.samples]),
+            legs=tuple(self.legs),
+            trigger=description,
+            eps=eps,
+            recovered_events=self.recovered,
+            dense=DenseTrajectory(tuple(self.segments), n=n) if self.segments else None,
+        )

@@ -1,0 +1,220 @@
+"""Figures of a solved problem, drawn headless with matplotlib (no pyplot state).
+
+The paper's figures, for any model:
+
+- :func:`plot_workspace` — the workspace with the original regions (solid) and
+  their robust versions (dashed: contracted where a region must be entered,
+  expanded where it must be avoided), the reference and the event-triggered
+  trajectories, and the ε-tube around the reference (Figures 3 and 4);
+- :func:`plot_events` — the triggering instants over time, with the time since
+  the previous sample (Figure 5);
+- :func:`plot_errors` — the components of the error between the reference and
+  the event-triggered trajectory over time, events marked (Figure 2).
+
+Each returns a :class:`matplotlib.figure.Figure`; :func:`save_figures` writes them
+as PNG files through an :class:`~ltlsyn.output.OutputDir` (atomically).  Plotting
+is kept out of the algorithms: these functions only read a problem and a run.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon
+from shapely.geometry import LineString, Point
+
+from abstraction.geometry.regions import Ball
+from ltlsyn.execution.tube import coordinates_for
+
+__all__ = ["plot_workspace", "plot_events", "plot_errors", "save_figures", "FIGURES"]
+
+#: The files :func:`save_figures` writes.
+FIGURES = ("workspace.png", "events.png", "errors.png")
+
+_REF, _ET, _TUBE = "#1f5fbf", "#d62728", "#2ca02c"
+
+
+def _legs(times: np.ndarray) -> list[slice]:
+    """Index ranges between the repeated times that mark a law switch (reference restart)."""
+    cuts = np.flatnonzero(np.diff(times) <= 0) + 1
+    edges = [0, *cuts.tolist(), times.size]
+    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b - a >= 1]
+
+
+def _draw_polytope(ax: Any, region: Any, **style: Any) -> None:
+    verts = np.asarray(region.vertices)[:, :2]
+    if verts.shape[0] >= 3:
+        ax.add_patch(Polygon(verts, closed=True, **style))
+
+
+def _draw_region(ax: Any, region: Any, **style: Any) -> None:
+    if isinstance(region, Ball):
+        ax.add_patch(Circle(np.asarray(region.centre)[:2], region.radius, **style))
+    else:
+        _draw_polytope(ax, region, **style)
+
+
+def plot_workspace(problem: Any, run: Any = None) -> Figure:
+    """The workspace, regions (original solid, robust dashed), trajectories and ε-tube.
+
+    For a 3-D workspace the projection on the first two coordinates is drawn.
+    For the unicycle the tube is about the look-ahead point (where the paper's
+    bound holds); the robot's centre is drawn too.
+
+    Examples
+    --------
+    >>> from ltlsyn.model import load_model
+    >>> from ltlsyn.problem import problem_from_model
+    >>> fig = plot_workspace(problem_from_model(load_model("models/paper_example2.toml")))
+    >>> len(fig.axes)
+    1
+    """
+    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    lo, hi = problem.workspace.bbox.T
+    _draw_polytope(ax, problem.workspace, fill=False, edgecolor="black", linewidth=1.2)
+    _draw_polytope(
+        ax,
+        problem.contracted_workspace(),
+        fill=False,
+        edgecolor="grey",
+        linestyle=":",
+        linewidth=0.8,
+    )
+    colours = {}
+    palette = ["#8c564b", "#9467bd", "#e377c2", "#17becf", "#bcbd22", "#ff7f0e", "#7f7f7f"]
+    for k, (name, region) in enumerate(sorted(problem.regions.items())):
+        colours[name] = palette[k % len(palette)]
+        _draw_region(ax, region, facecolor=colours[name], alpha=0.25, edgecolor=colours[name])
+        centre = np.asarray(region.centre) if isinstance(region, Ball) else region.chebyshev_centre
+        ax.annotate(name, centre[:2], ha="center", va="center", fontsize=10, weight="bold")
+    for atom, poly in sorted(problem.robust_regions().items()):
+        name = problem.robust.atoms[atom].region
+        _draw_polytope(ax, poly, fill=False, edgecolor=colours[name], linestyle="--", linewidth=1.0)
+    if run is not None:
+        coords = coordinates_for(problem.dyn)
+        ref_tube = np.asarray(coords.map(run.reference))[:, :2]
+        et_tube = np.asarray(coords.map(run.states))[:, :2]
+        eps = float(problem.eps)
+        tube = None
+        for leg in _legs(run.times):
+            pts = ref_tube[leg]
+            shape = LineString(pts) if len(pts) > 1 else Point(pts[0])
+            piece = shape.buffer(eps, quad_segs=16)
+            tube = piece if tube is None else tube.union(piece)
+        for poly in getattr(tube, "geoms", [tube]):
+            ax.add_patch(
+                Polygon(
+                    np.asarray(poly.exterior.coords),
+                    closed=True,
+                    facecolor=_TUBE,
+                    alpha=0.25,
+                    edgecolor="none",
+                )
+            )
+        label_ref, label_et = "reference (continuous feedback)", "event-triggered"
+        if coords.name != "state":
+            label_ref += f", {coords.name}"
+            label_et += f", {coords.name}"
+        for i, leg in enumerate(_legs(run.times)):
+            ax.plot(*ref_tube[leg].T, color=_REF, lw=1.2, label=label_ref if i == 0 else None)
+        ax.plot(*et_tube.T, color=_ET, lw=1.0, ls="--", label=label_et)
+        if coords.name != "state":
+            ax.plot(
+                *np.asarray(run.states)[:, :2].T,
+                color="black",
+                lw=0.6,
+                alpha=0.6,
+                label="robot centre (event-triggered)",
+            )
+        samples = np.asarray(coords.map(run.sample_states))[:, :2]
+        ax.plot(*samples.T, "o", ms=2.5, color=_ET, label=f"samples ({run.n_samples})")
+        ax.plot(*np.asarray(problem.position(problem.x0))[:2], "k^", ms=7, label="start")
+        ax.plot([], [], color=_TUBE, alpha=0.4, lw=6, label=f"ε-tube, ε = {eps:g}")
+        ax.legend(loc="best", fontsize=7)
+    ax.set_xlim(lo[0] - 0.02 * (hi[0] - lo[0]), hi[0] + 0.02 * (hi[0] - lo[0]))
+    ax.set_ylim(lo[1] - 0.02 * (hi[1] - lo[1]), hi[1] + 0.02 * (hi[1] - lo[1]))
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_1$")
+    ax.set_ylabel("$x_2$")
+    title = f"{problem.name}: {problem.formula.text}"
+    if problem.workspace.n > 2:
+        title += "  (projection on $x_1, x_2$)"
+    ax.set_title(title, fontsize=10)
+    return fig
+
+
+def plot_events(run: Any) -> Figure:
+    """Triggering instants over time: each sample at its time, height = time since the last.
+
+    Samples forced by a law switch are drawn apart from triggered ones.
+    """
+    fig = Figure(figsize=(7.5, 3.2), layout="constrained")
+    ax = fig.add_subplot()
+    times = np.asarray(run.sample_times)
+    kinds = np.array(run.sample_kinds)
+    gaps = np.diff(times)
+    for kind, marker, colour in (("trigger", "o", _ET), ("switch", "s", _REF), ("late", "x", "k")):
+        sel = kinds[1:] == kind
+        if sel.any():
+            ax.vlines(times[1:][sel], 0, gaps[sel], color=colour, lw=0.8)
+            ax.plot(
+                times[1:][sel],
+                gaps[sel],
+                marker,
+                ms=3,
+                color=colour,
+                label=f"{kind} ({int(sel.sum())})",
+            )
+    ax.set_xlabel("time $t$")
+    ax.set_ylabel("inter-event time")
+    ax.set_title(f"triggering instants: {run.n_events} events ({run.trigger})", fontsize=10)
+    if gaps.size:
+        ax.legend(fontsize=8)
+    return fig
+
+
+def plot_errors(problem: Any, run: Any) -> Figure:
+    """Components of ``e = φ(x) − φ(x_e)`` in tube coordinates over time, events marked."""
+    fig = Figure(figsize=(7.5, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    coords = coordinates_for(problem.dyn)
+    err = np.asarray(coords.map(run.reference)) - np.asarray(coords.map(run.states))
+    t = np.asarray(run.times)
+    for i in range(err.shape[1]):
+        ax.plot(t, err[:, i], lw=1.0, label=f"$e_{i + 1}$")
+    ax.plot(t, np.asarray(run.tube_errors), color="black", lw=0.8, label=r"$\|e\|$")
+    ax.axhline(problem.eps, color=_TUBE, ls="--", lw=1.0, label=f"ε = {problem.eps:g}")
+    ax.axhline(-problem.eps, color=_TUBE, ls="--", lw=1.0)
+    for te in np.asarray(run.event_times):
+        ax.axvline(te, color="grey", lw=0.4, alpha=0.5)
+    ax.set_xlabel("time $t$")
+    ax.set_ylabel(f"error ({coords.name})")
+    ax.set_title(
+        f"tube error {run.tube_error:.4g} ≤ ε = {problem.eps:g}; grey: events", fontsize=10
+    )
+    ax.legend(fontsize=8, ncol=4)
+    return fig
+
+
+def _png(fig: Figure) -> Any:
+    def write(path: Any) -> None:
+        FigureCanvasAgg(fig)
+        fig.savefig(path, format="png", dpi=130)
+
+    return write
+
+
+def save_figures(problem: Any, run: Any, out: Any) -> list[str]:
+    """Write :data:`FIGURES` for a problem and its run into the output directory ``out``."""
+    figures = {
+        "workspace.png": plot_workspace(problem, run),
+        "events.png": plot_events(run),
+        "errors.png": plot_errors(problem, run),
+    }
+    for name, fig in figures.items():
+        out.write_with(name, _png(fig))
+    return list(figures)

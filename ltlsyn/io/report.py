@@ -1,0 +1,173 @@
+r"""What ``ltlsyn solve`` writes: ``report.json``, exports, the trajectory and figures.
+
+:func:`report` turns a :class:`~ltlsyn.pipeline.Solution` into the JSON-ready
+report; :func:`write_outputs` writes every file through an
+:class:`~ltlsyn.output.OutputDir` (atomically, deleting nothing):
+
+============== ===========================================================
+file            content
+============== ===========================================================
+report.json     the report (see :func:`report` for its keys)
+buchi.hoa       the Büchi automaton of φ^ε, HOA format
+fts.dot         the FTS (plan cells highlighted), for a synthesized problem
+product.dot     the reachable product with the lasso highlighted (size-capped)
+plan.json       the plan: prefix and cycle steps
+trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time (event: samples sent)
+\\*.png          the figures of :mod:`ltlsyn.plots`
+============== ===========================================================
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import Any
+
+import numpy as np
+
+from abstraction.certify.fts import fts_to_dot
+from ltlsyn.io.output import OutputDir
+from ltlsyn.pipeline import Solution
+
+__all__ = ["build_report", "trajectory_csv", "write_outputs"]
+
+
+def _num(x: Any) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _letters(word: list[frozenset[str]]) -> list[list[str]]:
+    return [sorted(w) for w in word]
+
+
+def build_report(solution: Solution) -> dict[str, Any]:
+    """The report of a solution, as a JSON-ready dict.
+
+    Keys: ``model``, ``formula``, ``robust_formula``, ``epsilon``, ``status``,
+    ``abstraction`` {``cells``, ``transitions``, ``seconds``, ``cell_size``},
+    ``automaton`` {``states``, ``edges``}, ``product`` {``states``, ``edges``},
+    ``plan`` {``prefix``, ``cycle``, ``cost``} or null, ``unrealizable`` (the reason)
+    or null, ``simulation`` {``trigger``, ``horizon``, ``events``,
+    ``min_inter_event``, ``mean_inter_event``, ``tube_error``, ``tube_radius``,
+    ``tube_coordinates``, ``satisfied``, ``periodic_equivalent_events``, …},
+    ``monitor`` {``prefix``, ``cycle``, ``periodic_part``, ``crossings``},
+    ``timings`` {stage: seconds}.
+    """
+    p = solution.problem
+    out: dict[str, Any] = {
+        "model": p.name,
+        "source": p.source,
+        "formula": p.formula.text,
+        "robust_formula": p.robust.text,
+        "robust_atoms": {
+            name: {"region": a.region, "kind": a.kind.value} for name, a in p.robust.atoms.items()
+        },
+        "epsilon": p.eps,
+        "margin": p.margin,
+        "dynamics": getattr(p.dyn, "name", type(p.dyn).__name__),
+        "status": solution.status,
+        "automaton": {
+            "states": solution.aut.n_states,
+            "edges": solution.aut.n_edges,
+            "accepting": len(solution.aut.accepting),
+        },
+        "abstraction": None,
+        "product": None,
+        "plan": None,
+        "unrealizable": None,
+        "simulation": None,
+        "monitor": None,
+        "timings": {k: round(v, 6) for k, v in solution.timings.items()},
+    }
+    if solution.abstraction is not None:
+        a = solution.abstraction
+        out["abstraction"] = {
+            "cells": a.fts.n_cells,
+            "transitions": a.fts.n_transitions,
+            "self_loops": int(np.sum(a.fts.sources == a.fts.targets)),
+            "cell_size": a.cell_size,
+            "seconds": round(a.seconds, 6),
+        }
+    if solution.planning is not None:
+        out.update(solution.planning.summary())
+    run = solution.run
+    if run is not None:
+        ver = solution.verification
+        base = solution.baseline
+        out["simulation"] = {
+            "trigger": run.trigger,
+            "horizon": _num(run.duration),
+            "laps": p.simulation.laps if p.feedback is None else None,
+            "events": run.n_events,
+            "samples": run.n_samples,
+            "trigger_events": run.sample_kinds.count("trigger"),
+            "switch_events": run.sample_kinds.count("switch"),
+            "min_inter_event": _num(run.min_interval),
+            "mean_inter_event": _num(run.mean_interval),
+            "tube_error": _num(run.tube_error),
+            "tube_radius": p.eps,
+            "tube_coordinates": run.tube_coordinates,
+            "tube_held": ver.tube_held if ver else None,
+            "satisfied": ver.satisfied if ver else None,
+            "reference_satisfies_robust_formula": ver.reference_robust if ver else None,
+            "periodic_equivalent_events": base.events if base else None,
+            "periodic_equivalent_period": _num(base.period) if base else None,
+            "events_over_periodic": _num(base.ratio) if base else None,
+        }
+        if ver is not None:
+            out["monitor"] = {
+                "regions": "original",
+                "prefix": _letters(ver.prefix),
+                "cycle": _letters(ver.cycle),
+                "periodic_part": ver.periodic_part,
+                "crossings": [round(float(t), 9) for t in ver.timeline.times],
+            }
+    return out
+
+
+def trajectory_csv(solution: Solution) -> str:
+    """``t, xe1…xen, xr1…xrn, event`` per output time of the run.
+
+    ``event`` is the number of samples sent at that time (on the first row with
+    that time; usually 1, 2 when two law switches fall on one instant), else 0.
+    """
+    run = solution.run
+    n = run.states.shape[1]
+    header = ["t", *[f"xe{i + 1}" for i in range(n)], *[f"xr{i + 1}" for i in range(n)], "event"]
+    pending: dict[float, int] = {}
+    for t in np.asarray(run.sample_times).tolist():
+        pending[t] = pending.get(t, 0) + 1
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    for t, xe, xr in zip(
+        run.times.tolist(), run.states.tolist(), run.reference.tolist(), strict=True
+    ):
+        event = pending.pop(t, 0)
+        row = [repr(t), *map(repr, xe), *map(repr, xr), str(event)]
+        buf.write(",".join(row) + "\n")
+    return buf.getvalue()
+
+
+def write_outputs(solution: Solution, out: OutputDir, *, figures: bool = True) -> list[str]:
+    """Write every output file of ``solution`` into ``out``; returns the names written."""
+    import json
+
+    from ltlsyn.io.plots import save_figures
+
+    written = []
+    data = build_report(solution)
+    written.append(out.write_text("report.json", json.dumps(data, indent=2) + "\n").name)
+    written.append(out.write_text("buchi.hoa", solution.aut.hoa).name)
+    if solution.abstraction is not None:
+        cells = solution.planning.plan_cells() if solution.planning is not None else ()
+        fts_dot = fts_to_dot(solution.abstraction.fts, name=solution.problem.name, highlight=cells)
+        written.append(out.write_text("fts.dot", fts_dot).name)
+    if solution.planning is not None:
+        for name, text in solution.planning.exports().items():
+            written.append(out.write_text(name, text).name)
+    if solution.run is not None:
+        written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)
+        if figures:
+            written.extend(save_figures(solution.problem, solution.run, out))
+    return written
