@@ -60,7 +60,8 @@ class Membership:
         """Membership values at the points ``x`` (shape (N, n)); ≤ 0 inside."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         if self.radius is not None:
-            return np.linalg.norm(x - self.centre, axis=1) - self.radius
+            return np.linalg.norm(x - np.asarray(self.centre), axis=1) - self.radius
+        assert self.A is not None and self.b is not None  # checked at construction
         return np.max(x @ self.A.T - self.b, axis=1)
 
 
@@ -82,8 +83,8 @@ def membership(name: str, region: object) -> Membership:
         if centre is None:
             centre = region.center  # type: ignore[attr-defined]
         return Membership(name=name, centre=np.asarray(centre, dtype=float), radius=float(radius))
-    A = np.asarray(region.A, dtype=float)  # type: ignore[attr-defined]
-    b = np.asarray(region.b, dtype=float)  # type: ignore[attr-defined]
+    A = np.asarray(getattr(region, "A"), dtype=float)  # noqa: B009 - any object with A, b
+    b = np.asarray(getattr(region, "b"), dtype=float)  # noqa: B009
     norms = np.linalg.norm(A, axis=1)
     return Membership(name=name, A=A / norms[:, None], b=b / norms)
 

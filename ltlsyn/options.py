@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from ltlsyn.exceptions import ModelError
 
@@ -105,12 +106,18 @@ SEARCH_MODES = tuple(k.value for k in SearchMode)
 PLAN_COSTS = tuple(k.value for k in PlanCost)
 
 
-def _member(enum_type: type[enum.StrEnum], value: object, where: str) -> enum.StrEnum:
-    try:
-        return enum_type(value)
-    except ValueError:
-        choices = ", ".join(repr(k.value) for k in enum_type)
-        raise ModelError(f"{where} = {value!r} is not one of {choices}", key=where) from None
+_Kind = TypeVar("_Kind", bound=enum.StrEnum)
+
+
+def _member(enum_type: type[_Kind], value: object, where: str) -> _Kind:
+    """``value`` as a member of ``enum_type``, or a :class:`ModelError` naming ``where``."""
+    if isinstance(value, str):
+        try:
+            return enum_type(value)
+        except ValueError:
+            pass
+    choices = ", ".join(repr(k.value) for k in enum_type)
+    raise ModelError(f"{where} = {value!r} is not one of {choices}", key=where)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -40,13 +40,17 @@ from ltlsyn.exceptions import ResourceLimitError, SimulationError
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
 from ltlsyn.execution.engine import SimulationOptions
+from ltlsyn.execution.lyapunov import LyapunovConstants
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import TriggerDesign
+from ltlsyn.execution.triggers import Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
 from ltlsyn.logic.spot.decisions import accepts_word
 from ltlsyn.logic.spot.translation import translate
 from ltlsyn.monitor import Timeline, membership, speed_bound, timeline
+from ltlsyn.options import ConstantsChoice
+from ltlsyn.planning.plans import Plan
 from ltlsyn.problem import Problem
 from ltlsyn.status import Status
 
@@ -106,8 +110,8 @@ def abstract(problem: Problem) -> Abstraction:
 
     Examples
     --------
-    >>> from ltlsyn.model import load_model
-    >>> from ltlsyn.problem import problem_from_model
+    >>> from ltlsyn.io import load_model
+    >>> from ltlsyn.io import problem_from_model
     >>> a = abstract(problem_from_model(load_model("models/patrol_rooms.toml")))
     >>> a.fts.n_cells == a.partition.n_cells > 0
     True
@@ -144,15 +148,12 @@ def robust_automaton(problem: Problem) -> BuchiAutomaton:
 def trigger_design(problem: Problem) -> TriggerDesign:
     """The trigger the problem asks for (``[trigger]`` of its model)."""
     spec = problem.trigger
-    constants = spec.constants
-    if isinstance(constants, tuple):
-        from ltlsyn.execution.lyapunov import LyapunovConstants
-
-        constants = LyapunovConstants(
-            c1=constants[0], c2=constants[1], c3=constants[2], c4=constants[3], source="user"
-        )
-    elif constants == "estimated":
-        constants = "estimate"
+    constants: ConstantsChoice | LyapunovConstants
+    if isinstance(spec.constants, tuple):
+        c1, c2, c3, c4 = spec.constants
+        constants = LyapunovConstants(c1=c1, c2=c2, c3=c3, c4=c4, source="user")
+    else:
+        constants = spec.constants
     lo, hi = problem.workspace.bbox.T
     extra = problem.dyn.n - lo.size  # the unicycle's heading: its Lipschitz bounds are 2π-periodic
     lo = np.r_[lo, np.full(extra, -np.pi)]
@@ -182,7 +183,11 @@ def _options(problem: Problem) -> SimulationOptions:
 
 
 def execute(
-    problem: Problem, *, fts: FTS | None = None, plan: Any = None, trigger: Any = None
+    problem: Problem,
+    *,
+    fts: FTS | None = None,
+    plan: Plan | None = None,
+    trigger: Trigger | TriggerDesign | None = None,
 ) -> Run:
     """Event-triggered execution (stage 4): the plan on ``fts``, or the given feedback.
 
@@ -202,6 +207,11 @@ def execute(
             horizon=problem.simulation.horizon,
             delays=_delays(problem),
             options=_options(problem),
+        )
+    if fts is None or plan is None:
+        raise SimulationError(
+            "execute: a problem without a given feedback needs fts= and plan= "
+            "(from abstract() and plan_problem())"
         )
     return simulate_plan(
         problem.dyn,
@@ -369,10 +379,10 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
 
     Examples
     --------
-    >>> from ltlsyn.model import load_model
-    >>> from ltlsyn.problem import problem_from_model
+    >>> from ltlsyn.io import load_model
+    >>> from ltlsyn.io import problem_from_model
     >>> sol = solve(problem_from_model(load_model("models/paper_example1.toml")), baseline=False)
-    >>> sol.status, sol.run.n_events
+    >>> str(sol.status), sol.run.n_events
     ('satisfied', 9)
     """
     start = time.perf_counter()
@@ -433,7 +443,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
     )
 
 
-def _last_lap_start(run: Run, plan: Any, laps: int) -> float | None:
+def _last_lap_start(run: Run, plan: Plan, laps: int) -> float | None:
     """Start time of the last lap: the leg that begins the last copy of the cycle."""
     if laps < 1 or not plan.cycle:
         return None

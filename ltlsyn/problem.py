@@ -76,8 +76,8 @@ class Problem:
     Examples
     --------
     >>> from abstraction.dynamics import single_integrator
-    >>> from abstraction.regions import box
-    >>> from ltlsyn.formula import parse
+    >>> from abstraction.geometry import box
+    >>> from ltlsyn.logic import parse
     >>> p = Problem(name="demo", formula=parse("F a", regions=["a"]), eps=0.1,
     ...             workspace=box([[0, 4], [0, 4]]), regions={"a": box([[3, 4], [3, 4]])},
     ...             dyn=single_integrator(2, 1.0), x0=[1.0, 1.0])

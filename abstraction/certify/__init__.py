@@ -16,7 +16,7 @@ Examples
 >>> part = build_partition(box([[0, 2], [0, 2]]), {}, max_cell_size=1.0)
 >>> fts = build_fts(part, single_integrator(2, 1.0))
 >>> fts.n_cells, bool((fts.sources != fts.targets).any())
-(8, True)
+(18, True)
 """
 
 from abstraction.certify.fts import FTS, fts_to_dot

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from abstraction.exceptions import GeometryError
+from abstraction.partition.simplicial import Partition
 
 __all__ = ["FTS", "fts_to_dot"]
 
@@ -72,7 +73,7 @@ class FTS:
     laws: tuple[Any, ...] | None = None
     time_bounds: np.ndarray | None = None
     centres: np.ndarray | None = None
-    partition: Any = None
+    partition: Partition | None = None
     _csr: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:

@@ -92,8 +92,9 @@ from abstraction.certify.vertex_conditions import (
     vertex_conditions,
 )
 from abstraction.dynamics.laws import affine_laws, interpolation_coefficients, unicycle_laws
-from abstraction.dynamics.systems import Affine, Unicycle
+from abstraction.dynamics.systems import Affine, Dynamics, Unicycle
 from abstraction.exceptions import DimensionError, DynamicsError, LawError
+from abstraction.partition.simplicial import Partition
 
 __all__ = [
     "CertifiedTransitions",
@@ -176,8 +177,8 @@ def _interpolate_and_check(
 
 
 def certify_transitions(
-    partition: Any,
-    dyn: Any,
+    partition: Partition,
+    dyn: Dynamics,
     *,
     margin: float = 1e-3,
     input_reserve: float = 0.1,
@@ -306,7 +307,7 @@ def certify_transitions(
     )
 
 
-def fts_from_certificates(partition: Any, certified: CertifiedTransitions) -> FTS:
+def fts_from_certificates(partition: Partition, certified: CertifiedTransitions) -> FTS:
     """The :class:`~abstraction.fts.FTS` holding the certified transitions and their laws."""
     vertices = np.asarray(partition.points, dtype=float)[np.asarray(partition.simplices)]
     laws: tuple[Any, ...] = affine_laws(certified.K, certified.k, vertices[certified.sources])
@@ -324,8 +325,8 @@ def fts_from_certificates(partition: Any, certified: CertifiedTransitions) -> FT
 
 
 def build_fts(
-    partition: Any,
-    dyn: Any,
+    partition: Partition,
+    dyn: Dynamics,
     *,
     margin: float = 1e-3,
     input_reserve: float = 0.1,

@@ -22,6 +22,7 @@ from abstraction.certify.vertex_lp import solve_small_lps
 from abstraction.dynamics.bounds import InputBounds
 from abstraction.dynamics.systems import Affine
 from abstraction.exceptions import LawError
+from abstraction.partition.simplicial import Partition
 
 __all__ = [
     "SimplexGeometry",
@@ -63,7 +64,7 @@ class SimplexGeometry:
         return (total - self.vertices) / (self.vertices.shape[2])
 
 
-def simplex_geometry(partition: Any) -> SimplexGeometry:
+def simplex_geometry(partition: Partition) -> SimplexGeometry:
     """The :class:`SimplexGeometry` of a partition (uses ``partition.facet_planes()``)."""
     vertices = np.asarray(partition.points, dtype=float)[np.asarray(partition.simplices)]
     planes = partition.facet_planes()
@@ -322,7 +323,7 @@ def lp_vertex_inputs(
     rows = flow_rows(geometry, cells, facets)  # (E, k, k, n)
     a = rows @ dyn.B  # (E, k, k, m)
     rhs = -np.einsum("eifd,eid->eif", rows, q)
-    pad = ~rows.any(axis=3)
+    pad = np.asarray(~rows.any(axis=3))
     rH = inputs.H.shape[0]
     H_rows = np.broadcast_to(inputs.H, (E, k, rH, m))
     # step 1: max t  s.t.  a u + t ≤ rhs (flow), H u ≤ h' (reserved input set)

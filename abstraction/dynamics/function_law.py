@@ -39,7 +39,7 @@ class FunctionLaw:
     jacobian_function : callable ``x (n,) -> (m, n)``, optional
         ``∂γ/∂x``; central differences when omitted.
     lipschitz : tuple of float, optional
-        Known constants ``L_γ^i``.  When omitted they are estimated on the box
+        Known constants ``L_γ^i``.  When omitted (or empty) they are estimated on the box
         ``[lo, hi]`` (largest gradient norm of each ``γ_i`` on a grid plus the
         box's vertices) and ``estimated`` is ``True``.
     lo, hi : array_like, optional
@@ -60,7 +60,7 @@ class FunctionLaw:
     n: int
     m: int
     jacobian_function: Callable[[np.ndarray], Any] | None = None
-    lipschitz: tuple[float, ...] | None = None
+    lipschitz: tuple[float, ...] = ()
     lo: Any = None
     hi: Any = None
     vectorized: bool = False
@@ -81,7 +81,7 @@ class FunctionLaw:
             lo, hi = checked_box(self.lo, self.hi, self.n, where, error=LawError)
             object.__setattr__(self, "lo", lo)
             object.__setattr__(self, "hi", hi)
-        if self.lipschitz is None:
+        if not self.lipschitz:
             if self.lo is None:
                 raise LawError(
                     f"{where}: give lipschitz=(L_1, …, L_m), or lo and hi to "

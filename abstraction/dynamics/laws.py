@@ -295,7 +295,7 @@ class UnicycleLaw:
     [0.0, -2.0]
     """
 
-    point_law: Any
+    point_law: Law
     lookahead: float
     speed_bound: float | None = None
     lipschitz: tuple[float, ...] = field(init=False)
@@ -399,7 +399,7 @@ def unicycle_laws(point_laws: Sequence[AffineLaw], lookahead: float) -> tuple[Un
         raise LawError("unicycle_laws: every point law must be an AffineLaw with a domain")
     K = np.stack([law.K for law in point_laws])
     k = np.stack([law.k for law in point_laws])
-    domains = np.stack([law.domain for law in point_laws])
+    domains = np.stack([np.asarray(law.domain) for law in point_laws])
     if K.shape[1:] != (2, 2):
         raise LawError(f"unicycle_laws: point laws have K of shape {K.shape[1:]}; expected (2, 2)")
     speeds = np.linalg.norm(np.einsum("emn,evn->evm", K, domains) + k[:, None], axis=2).max(1)

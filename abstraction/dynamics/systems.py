@@ -64,7 +64,8 @@ __all__ = [
 class Dynamics(Protocol):
     """What every dynamics object provides (see the module docstring)."""
 
-    name: str
+    @property
+    def name(self) -> str: ...  # noqa: D102
 
     @property
     def n(self) -> int: ...  # noqa: D102
@@ -293,7 +294,7 @@ class Affine:
         return (
             self.n == self.m
             and not self.A.any()
-            and not self.c.any()
+            and not np.any(self.c)
             and bool(np.array_equal(self.B, np.eye(self.n)))
         )
 

@@ -163,6 +163,7 @@ def chebyshev_radius(region: Polytope | Ball) -> float:
 
     Examples
     --------
+    >>> from abstraction.geometry import box
     >>> chebyshev_radius(box([[0, 4], [0, 2]]))
     1.0
     """
@@ -218,6 +219,7 @@ def contract(
 
     Examples
     --------
+    >>> from abstraction.geometry import box
     >>> contract(box([[0, 4], [0, 2]]), 0.5).bbox.tolist()
     [[0.5, 3.5], [0.5, 1.5]]
     """
@@ -309,6 +311,7 @@ def expand(
 
     Examples
     --------
+    >>> from abstraction.geometry import box
     >>> big = expand(box([[0, 1], [0, 1]]), 0.5, sides=8)
     >>> big.bbox.round(12).tolist()
     [[-0.5, 1.5], [-0.5, 1.5]]

@@ -15,7 +15,7 @@ Examples
 >>> part = build_partition(box([[0, 2], [0, 2]]), {"a": box([[0, 1], [0, 1]])},
 ...                        max_cell_size=1.0)
 >>> part.n_cells, len(part.cells_with("a")), check_conforming(part, box([[0, 2], [0, 2]])).ok
-(8, 2, True)
+(30, 10, True)
 """
 
 from abstraction.partition.conformity import ConformityReport, check_conforming

@@ -73,7 +73,7 @@ def check_conforming(
     Examples
     --------
     >>> from abstraction.partition import build_partition
-    >>> from abstraction.regions import box
+    >>> from abstraction.geometry import box
     >>> report = check_conforming(build_partition(box([[0, 1], [0, 1]]), {}, max_cell_size=0.5),
     ...                           box([[0, 1], [0, 1]]))
     >>> report.ok, report.volume_gap == 0.0 or abs(report.volume_gap) < 1e-12

@@ -173,7 +173,7 @@ def build_partition(
 
     Examples
     --------
-    >>> from abstraction.regions import box
+    >>> from abstraction.geometry import box
     >>> part = build_partition(box([[0, 4], [0, 4]]), {"goal": box([[1, 2], [1, 3]])},
     ...                  max_cell_size=1.0)
     >>> goal = part.cells_with("goal")
@@ -190,6 +190,7 @@ def build_partition(
         if flat is None:
             break
     else:
+        assert flat is not None  # the loop ended on a flat cell
         raise GeometryError(
             f"partition: cutting by the region facets left a numerically flat cell near "
             f"{np.round(flat, 6).tolist()} with {GRID_ATTEMPTS} slightly different grid steps "

@@ -8,7 +8,7 @@ Examples
 --------
 >>> from ltlsyn.cli import main
 >>> main(["automaton", "F a & G !b", "--regions", "a,b"])  # doctest: +ELLIPSIS
-formula    F a & G !b
+formula    Fa & G!b
 ...
 0
 """

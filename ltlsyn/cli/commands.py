@@ -18,11 +18,15 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from ltlsyn.cli.deadline import deadline
 from ltlsyn.exceptions import ResourceLimitError
 from ltlsyn.status import Status
+
+if TYPE_CHECKING:  # the CLI imports the pipeline only when a command runs
+    from ltlsyn.pipeline import Solution
 
 __all__ = [
     "EXIT_SATISFIED",
@@ -147,7 +151,7 @@ def run_solve(args: argparse.Namespace) -> int:
     return EXIT_SATISFIED if solution.status is Status.SATISFIED else EXIT_VIOLATED
 
 
-def _print_summary(solution: Any, say: Any) -> None:
+def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
     from ltlsyn.io.report import build_report
 
     data = build_report(solution)

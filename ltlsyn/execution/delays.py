@@ -33,16 +33,19 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from scipy.special import lambertw
 
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import TriggerError
 from ltlsyn.execution.triggers import EventFunction, radius_event
-from ltlsyn.execution.tube import StateCoordinates
+from ltlsyn.execution.tube import StateCoordinates, TubeCoordinates
 
 __all__ = [
+    "DelayModel",
     "ConstantDelay",
     "UniformDelay",
     "lambert_time",
@@ -68,6 +71,12 @@ def _nonnegative(value: Any, name: str, where: str, *, positive: bool = False) -
             f"{where}: {name} = {out} must be finite and {'>' if positive else '≥'} 0"
         )
     return out
+
+
+class DelayModel(Protocol):
+    """Transmission delays of the samples: a fresh stream of delays per run."""
+
+    def sampler(self) -> Callable[[], float]: ...  # noqa: D102
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -260,7 +269,7 @@ class GrowthBounds:
 
 
 def growth_bounds(
-    dyn: Any, law: Any, lo: Any, hi: Any, *, t: float = 0.0, grid: int = 7
+    dyn: Dynamics, law: Law, lo: Any, hi: Any, *, t: float = 0.0, grid: int = 7
 ) -> GrowthBounds:
     """``l`` and ``p`` over the box ``[lo, hi]`` for the delay analysis.
 
@@ -367,7 +376,7 @@ class DelayTolerantTrigger:
     Examples
     --------
     >>> import numpy as np
-    >>> from ltlsyn.triggers import KappaTrigger
+    >>> from ltlsyn.execution import KappaTrigger
     >>> base = KappaTrigger(threshold=0.1, kappa=1.0)
     >>> trig = DelayTolerantTrigger(trigger=base, max_delay=0.02, growth=GrowthBounds(l=0.0, p=1.0))
     >>> round(trig.event_function(None, None, 0.0, np.zeros(2))(0.0, np.zeros(2)), 12)
@@ -390,7 +399,13 @@ class DelayTolerantTrigger:
         )
 
     def event_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> EventFunction:
         """Bind to the sample: ``g(s, y) = h_Δ(s) − ‖y − x_k‖``."""
         x_k = np.array(x, dtype=float)

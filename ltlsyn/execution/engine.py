@@ -43,6 +43,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import (
     MissedEventError,
     ResourceLimitError,
@@ -50,8 +52,11 @@ from ltlsyn.exceptions import (
     TriggerError,
     ZenoError,
 )
+from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.runs import DenseTrajectory, LegRecord, Run
 from ltlsyn.execution.trigger_design import TriggerDesign
+from ltlsyn.execution.triggers import EventFunction, Trigger
+from ltlsyn.execution.tube import TubeCoordinates
 
 __all__ = ["SimulationOptions", "Leg", "Engine"]
 
@@ -119,7 +124,7 @@ class SimulationOptions:
 class Leg:
     """One law to execute: until its exit facet is crossed, or for ``duration``."""
 
-    law: Any
+    law: Law
     duration: float
     must_exit: bool
     plane: tuple[np.ndarray, float] | None = None
@@ -135,7 +140,7 @@ class _Sample:
     state: np.ndarray
     kind: str
     arrival: float
-    law: Any
+    law: Law
 
 
 @dataclass(frozen=True)
@@ -191,7 +196,14 @@ def _locate(
 class Engine:
     """One run: mutable bookkeeping behind :func:`simulate` and :func:`simulate_plan`."""
 
-    def __init__(self, dyn: Any, trigger: Any, delays: Any, coords: Any, opts: SimulationOptions):
+    def __init__(
+        self,
+        dyn: Dynamics,
+        trigger: Trigger | TriggerDesign,
+        delays: DelayModel | None,
+        coords: TubeCoordinates,
+        opts: SimulationOptions,
+    ):
         self.dyn, self.trigger, self.coords, self.opts = dyn, trigger, coords, opts
         self.draw = delays.sampler() if delays is not None else None
         self.n = int(dyn.n)
@@ -199,8 +211,8 @@ class Engine:
         self.pending: list[_Sample] = []
         self.applied_index = -1
         self.u_applied: np.ndarray | None = None
-        self.event_fn: Callable[[float, np.ndarray], float] | None = None
-        self.active_trigger: Any = None
+        self.event_fn: EventFunction | None = None
+        self.active_trigger: Trigger | None = None
         self.times: list[np.ndarray] = []
         self.blocks: list[np.ndarray] = []
         self.segments: list[tuple[float, float, Any]] = []
@@ -210,8 +222,10 @@ class Engine:
         self.last_step: float | None = None
 
     # -- samples -----------------------------------------------------------------
-    def take_sample(self, t: float, x_e: np.ndarray, kind: str, law: Any) -> None:
+    def take_sample(self, t: float, x_e: np.ndarray, kind: str, law: Law) -> None:
         """Send ``x_e`` at ``t`` (Zeno guard, delay draw, trigger re-bound to it)."""
+        trigger = self.active_trigger
+        assert trigger is not None  # set by run() before the first sample
         if len(self.samples) >= self.opts.max_events:
             raise ResourceLimitError(
                 f"simulation: more than max_events = {self.opts.max_events} samples "
@@ -224,7 +238,7 @@ class Engine:
                 raise ZenoError(
                     f"Zeno guard: inter-event time {gap:.3g} < zeno_floor "
                     f"{self.opts.zeno_floor:.3g} at t = {t:.9g}, "
-                    f"x_e = {np.round(x_e, 9).tolist()} ({self.active_trigger.describe()}); "
+                    f"x_e = {np.round(x_e, 9).tolist()} ({trigger.describe()}); "
                     "the trigger threshold is (nearly) zero here — check ε, the constants and "
                     "the law near this state"
                 )
@@ -233,7 +247,7 @@ class Engine:
             raise TriggerError(f"delay model produced {delay!r}; delays must be finite and ≥ 0")
         sample = _Sample(len(self.samples), t, x_e.copy(), kind, t + delay, law)
         self.samples.append(sample)
-        self.event_fn = self.active_trigger.event_function(
+        self.event_fn = trigger.event_function(
             self.dyn, law, t, sample.state, coordinates=self.coords
         )
         if delay == 0.0:
@@ -264,6 +278,7 @@ class Engine:
         checks = []
         if not self.pending:  # the trigger is armed only when no sample is in flight
             g = self.event_fn
+            assert g is not None  # bound at every sample
             checks.append(
                 _Check(
                     "trigger", -1, lambda s, z: g(s, z[n:]), lambda s, zs: g.values(s, zs[:, n:])
@@ -283,7 +298,7 @@ class Engine:
         return checks
 
     def segment(
-        self, law: Any, t0: float, z0: np.ndarray, t_stop: float, plane: Any
+        self, law: Law, t0: float, z0: np.ndarray, t_stop: float, plane: Any
     ) -> tuple[float, np.ndarray, str]:
         """Integrate from ``(t0, z0)`` to the first event or ``t_stop``: ``(t, z, kind)``."""
         dyn, n = self.dyn, self.n
@@ -364,7 +379,12 @@ class Engine:
 
     # -- the whole run -----------------------------------------------------------
     def run(
-        self, legs: Sequence[Leg], x0: np.ndarray, t0: float, design: Any, eps: float | None
+        self,
+        legs: Sequence[Leg],
+        x0: np.ndarray,
+        t0: float,
+        design: Trigger | TriggerDesign,
+        eps: float | None,
     ) -> Run:
         """Execute ``legs`` from ``x0`` at ``t0`` with the trigger (or design) ``design``."""
         n = self.n
@@ -402,7 +422,8 @@ class Engine:
                     self.pending = [s for s in self.pending if s.arrival > t]
                     for s in sorted(due, key=lambda s: s.index):
                         self.apply(s)
-                    if not self.pending and self.event_fn(t, z[n:]) <= 0.0:
+                    g = self.event_fn
+                    if not self.pending and g is not None and g(t, z[n:]) <= 0.0:
                         self.take_sample(t, z[n:], "late", leg.law)
                     continue
                 if kind == "trigger":

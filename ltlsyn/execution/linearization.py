@@ -14,13 +14,15 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_lyapunov
 
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import SimulationError, StabilityError, TriggerError
 from ltlsyn.execution.lyapunov import LyapunovConstants, constants_of_lyapunov_matrix, positive
 
 __all__ = ["closed_loop_jacobian", "estimate_constants"]
 
 
-def closed_loop_jacobian(dyn: Any, law: Any, t: float, x: Any) -> np.ndarray:
+def closed_loop_jacobian(dyn: Dynamics, law: Law, t: float, x: Any) -> np.ndarray:
     """Jacobian ``∂F/∂x`` of the closed loop ``F = f0 + Σ f_i γ_i`` at ``(t, x)``.
 
     ``∂F/∂x = ∂f0/∂x + Σ_i γ_i(x) ∂f_i/∂x + Σ_i f_i ∇γ_iᵀ`` — the matrix ``A(t)`` of
@@ -59,8 +61,8 @@ def closed_loop_jacobian(dyn: Any, law: Any, t: float, x: Any) -> np.ndarray:
 
 
 def estimate_constants(
-    dyn: Any,
-    law: Any,
+    dyn: Dynamics,
+    law: Law,
     x: Any,
     *,
     t: float = 0.0,

@@ -53,6 +53,7 @@ from ltlsyn.exceptions import StabilityError, TriggerError
 __all__ = [
     "LyapunovConstants",
     "HorizonGain",
+    "Constants",
     "horizon_gain",
     "unit_constants",
     "lyapunov_constants",
@@ -344,3 +345,8 @@ def horizon_gain(A: Any, horizon: float) -> HorizonGain:
         log_norm=mu,
         note=f"finite-horizon gain over T = {horizon:.4g} from the logarithmic norm μ = {mu:.4g}",
     )
+
+
+#: Either kind of constants a trigger is designed from: both give ``ratio``,
+#: ``threshold(eps)`` and ``estimated``.
+Constants = LyapunovConstants | HorizonGain

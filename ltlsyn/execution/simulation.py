@@ -23,10 +23,18 @@ from typing import Any
 
 import numpy as np
 
+from abstraction.certify.fts import FTS
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
+from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import SimulationError
+from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.engine import Engine, Leg, SimulationOptions
 from ltlsyn.execution.runs import Run
-from ltlsyn.execution.tube import coordinates_for
+from ltlsyn.execution.trigger_design import TriggerDesign
+from ltlsyn.execution.triggers import Trigger
+from ltlsyn.execution.tube import TubeCoordinates, coordinates_for
+from ltlsyn.planning.plans import Plan
 
 __all__ = ["simulate", "simulate_plan"]
 
@@ -43,7 +51,7 @@ def _state(x: Any, n: int, where: str) -> np.ndarray:
     return arr
 
 
-def _trigger_eps(trigger: Any) -> float | None:
+def _trigger_eps(trigger: Trigger | TriggerDesign) -> float | None:
     """The ε a trigger (or design, or delay-tolerant wrapper) was made for, if known."""
     eps = getattr(trigger, "eps", None)
     if eps is None:
@@ -52,15 +60,15 @@ def _trigger_eps(trigger: Any) -> float | None:
 
 
 def simulate(
-    dyn: Any,
-    law: Any,
+    dyn: Dynamics,
+    law: Law,
     x: Any,
     *,
-    trigger: Any,
+    trigger: Trigger | TriggerDesign,
     horizon: float,
     t: float = 0.0,
-    delays: Any = None,
-    coordinates: Any = None,
+    delays: DelayModel | None = None,
+    coordinates: TubeCoordinates | None = None,
     options: SimulationOptions | None = None,
 ) -> Run:
     """Simulate a global law continuously (reference) and event-triggered, side by side.
@@ -94,7 +102,7 @@ def simulate(
     --------
     >>> import numpy as np
     >>> from types import SimpleNamespace
-    >>> from ltlsyn.triggers import DeltaTrigger
+    >>> from ltlsyn.execution import DeltaTrigger
     >>> dyn = SimpleNamespace(n=1, time_invariant=True, f=lambda t, x: np.eye(1),
     ...                       rhs=lambda t, x, u: -x + u)
     >>> law = lambda x: -np.asarray(x)
@@ -113,7 +121,7 @@ def simulate(
     return engine.run(legs, x0, t, trigger, _trigger_eps(trigger))
 
 
-def _exit_facet(partition: Any, cell: int, next_cell: int) -> tuple[np.ndarray, float, float]:
+def _exit_facet(partition: Partition, cell: int, next_cell: int) -> tuple[np.ndarray, float, float]:
     """Unit outward normal, offset and height (distance of the opposite vertex) of the exit."""
     neighbours = np.asarray(partition.neighbours)
     hits = np.nonzero(neighbours[cell] == next_cell)[0]
@@ -148,16 +156,16 @@ def _step_time_limit(
 
 
 def simulate_plan(
-    dyn: Any,
-    fts: Any,
-    plan: Any,
+    dyn: Dynamics,
+    fts: FTS,
+    plan: Plan,
     x: Any,
     *,
-    trigger: Any,
+    trigger: Trigger | TriggerDesign,
     laps: int = 1,
     t: float = 0.0,
-    delays: Any = None,
-    coordinates: Any = None,
+    delays: DelayModel | None = None,
+    coordinates: TubeCoordinates | None = None,
     options: SimulationOptions | None = None,
 ) -> Run:
     """Execute a plan event-triggered: each step's law until its exit facet is crossed.

@@ -20,9 +20,12 @@ from typing import Any
 
 import numpy as np
 
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import StabilityError, TriggerError
 from ltlsyn.execution.linearization import estimate_constants
 from ltlsyn.execution.lyapunov import (
+    Constants,
     HorizonGain,
     LyapunovConstants,
     horizon_gain,
@@ -37,7 +40,8 @@ from ltlsyn.execution.triggers import (
     _lipschitz_tuple,
     _positive,
 )
-from ltlsyn.execution.tube import coordinates_for
+from ltlsyn.execution.tube import TubeCoordinates, coordinates_for
+from ltlsyn.options import CONSTANT_CHOICES, TRIGGER_KINDS, ConstantsChoice, TriggerKind
 
 __all__ = [
     "TriggerDesign",
@@ -84,14 +88,14 @@ def _box(lo: Any, hi: Any, where: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def state_difference_trigger(
-    dyn: Any,
-    law: Any,
+    dyn: Dynamics,
+    law: Law,
     eps: float,
     *,
     constants: Any,
     lo: Any,
     hi: Any,
-    coordinates: Any = None,
+    coordinates: TubeCoordinates | None = None,
 ) -> StateDifferenceTrigger:
     """The trigger of Proposition "sufficiency" for ``law`` on the box ``[lo, hi]``.
 
@@ -124,7 +128,14 @@ def state_difference_trigger(
 
 
 def kappa_bound(
-    dyn: Any, law: Any, lo: Any, hi: Any, *, t: float = 0.0, coordinates: Any = None, grid: int = 9
+    dyn: Dynamics,
+    law: Law,
+    lo: Any,
+    hi: Any,
+    *,
+    t: float = 0.0,
+    coordinates: TubeCoordinates | None = None,
+    grid: int = 9,
 ) -> float:
     """``κ = max_i L_γ^i · sup_Ω Σ_i ‖f_i(t, x)‖`` over the box Ω = ``[lo, hi]``.
 
@@ -155,14 +166,14 @@ def kappa_bound(
 
 
 def kappa_trigger(
-    dyn: Any,
-    law: Any,
+    dyn: Dynamics,
+    law: Law,
     eps: float,
     *,
     constants: Any,
     lo: Any,
     hi: Any,
-    coordinates: Any = None,
+    coordinates: TubeCoordinates | None = None,
     grid: int = 9,
 ) -> KappaTrigger:
     """The κ-trigger for ``law`` on the box ``[lo, hi]`` (see :func:`kappa_bound`).
@@ -183,11 +194,9 @@ def kappa_trigger(
     return KappaTrigger(threshold=c.threshold(eps), kappa=kappa, eps=float(eps), constants=c)
 
 
-_KINDS = ("delta", "state_difference", "kappa", "periodic")
-_CONSTANT_CHOICES = ("unit", "lyapunov", "horizon", "auto", "estimate")
-
-
-def _linear_in_state(coords: Any, dyn: Any, law: Any, t: float, x: np.ndarray) -> bool:
+def _linear_in_state(
+    coords: TubeCoordinates, dyn: Dynamics, law: Law, t: float, x: np.ndarray
+) -> bool:
     """Whether the closed-loop matrix is the same at a few nearby states (linear error)."""
     matrix = coords.closed_loop_matrix(dyn, law, t, x)
     probes = x + 0.1 * np.eye(x.size)[: min(x.size, 3)]
@@ -225,18 +234,18 @@ class TriggerDesign:
 
     Parameters
     ----------
-    kind : {"delta", "state_difference", "kappa", "periodic"}
-        Which trigger.
+    kind : TriggerKind or its name
+        Which trigger: ``"delta"``, ``"state_difference"``, ``"kappa"``, ``"periodic"``.
     eps : float, optional
         Tube radius ε (all kinds but periodic).
-    constants : {"lyapunov", "horizon", "auto", "unit", "estimate"} or given constants
+    constants : ConstantsChoice or its name, or given constants
         ``"lyapunov"``: :func:`~ltlsyn.lyapunov.lyapunov_constants` of the closed-loop
         matrix in tube coordinates at the step's start state (needs it Hurwitz);
         ``"horizon"``: :func:`~ltlsyn.lyapunov.horizon_gain` of that matrix over the
         step's horizon (no stability needed: exit laws of constant velocity have
         ``K = 0``); ``"auto"``: whichever of the two gives the larger ε1.  These are
         exact for linear error dynamics; when the matrix differs at nearby points they
-        are marked estimated.  ``"estimate"``:
+        are marked estimated.  ``"estimated"``:
         :func:`~ltlsyn.lyapunov.estimate_constants` along the reference over
         ``estimate_horizon``; ``"unit"``: the paper's choice.  A
         :class:`~ltlsyn.lyapunov.LyapunovConstants` or
@@ -246,7 +255,7 @@ class TriggerDesign:
     lo, hi : array_like, optional
         The domain box for the Lipschitz constants (state_difference, kappa).
     estimate_horizon : float
-        Horizon of the reference stretch used by ``constants="estimate"``.
+        Horizon of the reference stretch used by ``constants="estimated"``.
 
     Examples
     --------
@@ -254,9 +263,9 @@ class TriggerDesign:
     0.1
     """
 
-    kind: str
+    kind: TriggerKind
     eps: float | None = None
-    constants: Any = "lyapunov"
+    constants: ConstantsChoice | Constants = ConstantsChoice.LYAPUNOV
     period: float | None = None
     lo: Any = None
     hi: Any = None
@@ -264,9 +273,10 @@ class TriggerDesign:
 
     def __post_init__(self) -> None:
         where = "TriggerDesign"
-        if self.kind not in _KINDS:
-            raise TriggerError(f"{where}: kind {self.kind!r} is not one of {_KINDS}")
-        if self.kind == "periodic":
+        if self.kind not in TRIGGER_KINDS:
+            raise TriggerError(f"{where}: kind {self.kind!r} is not one of {TRIGGER_KINDS}")
+        object.__setattr__(self, "kind", TriggerKind(self.kind))
+        if self.kind is TriggerKind.PERIODIC:
             if self.period is None:
                 raise TriggerError(f"{where}: kind 'periodic' needs period > 0")
             _positive(self.period, "period", where)
@@ -274,15 +284,16 @@ class TriggerDesign:
         if self.eps is None:
             raise TriggerError(f"{where}: kind {self.kind!r} needs eps > 0")
         _positive(self.eps, "eps", where)
-        if (
-            not isinstance(self.constants, LyapunovConstants | HorizonGain)
-            and self.constants not in _CONSTANT_CHOICES
+        if not isinstance(self.constants, LyapunovConstants | HorizonGain):
+            if self.constants not in CONSTANT_CHOICES:
+                raise TriggerError(
+                    f"{where}: constants {self.constants!r} must be LyapunovConstants, "
+                    f"HorizonGain or one of {CONSTANT_CHOICES}"
+                )
+            object.__setattr__(self, "constants", ConstantsChoice(self.constants))
+        if self.kind in (TriggerKind.STATE_DIFFERENCE, TriggerKind.KAPPA) and (
+            self.lo is None or self.hi is None
         ):
-            raise TriggerError(
-                f"{where}: constants {self.constants!r} must be LyapunovConstants, HorizonGain "
-                f"or one of {_CONSTANT_CHOICES}"
-            )
-        if self.kind in ("state_difference", "kappa") and (self.lo is None or self.hi is None):
             raise TriggerError(
                 f"{where}: kind {self.kind!r} needs the domain box lo, hi for the Lipschitz "
                 "constants (e.g. the workspace)"
@@ -290,12 +301,12 @@ class TriggerDesign:
 
     def constants_for(
         self,
-        dyn: Any,
-        law: Any,
+        dyn: Dynamics,
+        law: Law,
         t: float,
         x: np.ndarray,
         *,
-        coordinates: Any = None,
+        coordinates: TubeCoordinates | None = None,
         horizon: float | None = None,
     ) -> LyapunovConstants | HorizonGain:
         """The constants this design uses for ``law`` from state ``x`` at time ``t``.
@@ -306,10 +317,10 @@ class TriggerDesign:
         coords = coordinates if coordinates is not None else coordinates_for(dyn)
         if isinstance(self.constants, LyapunovConstants | HorizonGain):
             return self.constants
-        if self.constants == "unit":
+        if self.constants is ConstantsChoice.UNIT:
             return unit_constants()
         x = np.asarray(x, dtype=float)
-        if self.constants == "estimate":
+        if self.constants is ConstantsChoice.ESTIMATED:
             return estimate_constants(
                 dyn,
                 law,
@@ -319,15 +330,17 @@ class TriggerDesign:
                 jacobian=lambda s, y: coords.closed_loop_matrix(dyn, law, s, y),
             )
         matrix = coords.closed_loop_matrix(dyn, law, t, x)
-        if self.constants == "horizon" and (horizon is None or not math.isfinite(horizon)):
+        choice = self.constants
+        if choice is ConstantsChoice.HORIZON and (horizon is None or not math.isfinite(horizon)):
             raise TriggerError(
                 "TriggerDesign: constants 'horizon' needs a finite horizon (the step's time "
                 "bound); use 'lyapunov' for a law that acts forever"
             )
         options: list[LyapunovConstants | HorizonGain] = []
-        if self.constants in ("horizon", "auto") and horizon is not None and math.isfinite(horizon):
-            options.append(horizon_gain(matrix, horizon))
-        if self.constants == "lyapunov" or (self.constants == "auto" and not options):
+        finite = horizon is not None and math.isfinite(horizon)
+        if choice in (ConstantsChoice.HORIZON, ConstantsChoice.AUTO) and finite:
+            options.append(horizon_gain(matrix, float(horizon)))  # type: ignore[arg-type]
+        if choice is ConstantsChoice.LYAPUNOV or (choice is ConstantsChoice.AUTO and not options):
             try:
                 options.append(lyapunov_constants(matrix))
             except StabilityError as exc:
@@ -335,7 +348,7 @@ class TriggerDesign:
                     f"{exc}. A plan's exit laws often have K = 0; constants='horizon' or "
                     "'auto' use the finite-horizon gain over the step's time limit instead"
                 ) from None
-        elif self.constants == "auto":
+        elif choice is ConstantsChoice.AUTO:
             try:
                 options.append(lyapunov_constants(matrix))
             except StabilityError:
@@ -351,22 +364,24 @@ class TriggerDesign:
 
     def for_law(
         self,
-        dyn: Any,
-        law: Any,
+        dyn: Dynamics,
+        law: Law,
         t: float,
         x: Any,
         *,
-        coordinates: Any = None,
+        coordinates: TubeCoordinates | None = None,
         horizon: float | None = None,
     ) -> DeltaTrigger | StateDifferenceTrigger | KappaTrigger | PeriodicTrigger:
         """The trigger for ``law``, designed at the step's start ``(t, x)``."""
-        if self.kind == "periodic":
+        if self.kind is TriggerKind.PERIODIC:
+            assert self.period is not None  # checked at construction
             return PeriodicTrigger(period=float(self.period), eps=self.eps)
+        assert self.eps is not None  # checked at construction
         coords = coordinates if coordinates is not None else coordinates_for(dyn)
         c = self.constants_for(dyn, law, t, x, coordinates=coords, horizon=horizon)
-        if self.kind == "delta":
+        if self.kind is TriggerKind.DELTA:
             return delta_trigger(self.eps, constants=c)
-        if self.kind == "state_difference":
+        if self.kind is TriggerKind.STATE_DIFFERENCE:
             return state_difference_trigger(
                 dyn, law, self.eps, constants=c, lo=self.lo, hi=self.hi, coordinates=coords
             )

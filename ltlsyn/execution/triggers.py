@@ -36,9 +36,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import TriggerError
 from ltlsyn.execution.lyapunov import HorizonGain, LyapunovConstants
-from ltlsyn.execution.tube import StateCoordinates
+from ltlsyn.execution.tube import StateCoordinates, TubeCoordinates
 
 __all__ = [
     "EventFunction",
@@ -84,10 +86,17 @@ class EventFunction:
 class Trigger(Protocol):
     """What the simulator needs from a trigger."""
 
-    name: str
+    @property
+    def name(self) -> str: ...  # noqa: D102
 
     def event_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> EventFunction:
         """Bind to the sample ``x`` taken at ``t``; return ``g(t, x_e)``."""
         ...
@@ -118,7 +127,7 @@ def _lipschitz_tuple(values: Any, where: str) -> tuple[float, ...]:
     return out
 
 
-def _input(law: Any, x: np.ndarray) -> np.ndarray:
+def _input(law: Law, x: np.ndarray) -> np.ndarray:
     return np.asarray(law(x), dtype=float).reshape(-1)
 
 
@@ -162,7 +171,13 @@ class DeltaTrigger:
         )
 
     def event_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> EventFunction:
         """Bind to the sample ``x`` taken at ``t``: ``g(s, y) = ε1 − ‖G(s, y)(u_k − γ(y))‖``."""
         u_k = _input(law, np.asarray(x, dtype=float))
@@ -275,7 +290,13 @@ class StateDifferenceTrigger:
         object.__setattr__(self, "law_lipschitz", _lipschitz_tuple(self.law_lipschitz, where))
 
     def radius_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> Callable[[float], float]:
         """``s -> h(s)``: the allowed ``‖x_e(s) − x_k‖`` for the sample ``x`` at ``t``."""
         x_k = np.asarray(x, dtype=float)
@@ -296,7 +317,13 @@ class StateDifferenceTrigger:
         return lambda s: state_difference_radius(beta(s), self.alpha, self.threshold)
 
     def event_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> EventFunction:
         """Bind to the sample: ``g(s, y) = h(s) − ‖y − x_k‖``."""
         radius = self.radius_function(dyn, law, t, x, coordinates=coordinates)
@@ -343,14 +370,26 @@ class KappaTrigger:
         )
 
     def radius_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> Callable[[float], float]:
         """``s -> ε1/κ`` (constant; infinite for κ = 0, where δ ≡ 0)."""
         radius = self.threshold / self.kappa if self.kappa > 0.0 else math.inf
         return lambda s: radius
 
     def event_function(
-        self, dyn: Any, law: Any, t: float, x: np.ndarray, *, coordinates: Any = _STATE
+        self,
+        dyn: Dynamics,
+        law: Law,
+        t: float,
+        x: np.ndarray,
+        *,
+        coordinates: TubeCoordinates = _STATE,
     ) -> EventFunction:
         """Bind to the sample: ``g(s, y) = ε1/κ − ‖y − x_k‖``."""
         return radius_event(self.radius_function(dyn, law, t, x, coordinates=coordinates), x)
@@ -384,7 +423,7 @@ class PeriodicTrigger:
             object.__setattr__(self, "eps", _positive(self.eps, "eps", "PeriodicTrigger"))
 
     def event_function(
-        self, dyn: Any, law: Any, t: float, x: Any, *, coordinates: Any = _STATE
+        self, dyn: Dynamics, law: Law, t: float, x: Any, *, coordinates: TubeCoordinates = _STATE
     ) -> EventFunction:
         """Bind to the sample time ``t``."""
         due = float(t) + self.period

@@ -32,14 +32,40 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
+from abstraction.dynamics.laws import Law
+from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import TriggerError
 from ltlsyn.execution.linearization import closed_loop_jacobian
 
-__all__ = ["StateCoordinates", "LookaheadCoordinates", "coordinates_for"]
+__all__ = ["TubeCoordinates", "StateCoordinates", "LookaheadCoordinates", "coordinates_for"]
+
+
+class TubeCoordinates(Protocol):
+    """What the triggers and the constants need of the coordinates the tube is stated in."""
+
+    @property
+    def name(self) -> str: ...  # noqa: D102
+
+    @property
+    def margin(self) -> float: ...  # noqa: D102
+
+    def map(self, x: Any) -> np.ndarray: ...  # noqa: D102
+
+    def input_fields(self, dyn: Dynamics, t: float, x: np.ndarray) -> np.ndarray: ...  # noqa: D102
+
+    def input_fields_batch(  # noqa: D102
+        self, dyn: Dynamics, t: np.ndarray, x: np.ndarray
+    ) -> np.ndarray: ...
+
+    def input_field_lipschitz(self, dyn: Dynamics, lo: Any, hi: Any) -> tuple[float, ...]: ...  # noqa: D102
+
+    def closed_loop_matrix(  # noqa: D102
+        self, dyn: Dynamics, law: Law, t: float, x: np.ndarray
+    ) -> np.ndarray: ...
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,19 +89,19 @@ class StateCoordinates:
         """Tube coordinates of a state ``(n,)`` or a batch ``(N, n)``."""
         return np.asarray(x, dtype=float)
 
-    def input_fields(self, dyn: Any, t: float, x: np.ndarray) -> np.ndarray:
+    def input_fields(self, dyn: Dynamics, t: float, x: np.ndarray) -> np.ndarray:
         """``(n, m)`` matrix of the input fields ``f_i(t, x)`` (column ``i``)."""
         return np.asarray(dyn.f(t, x), dtype=float)
 
-    def input_fields_batch(self, dyn: Any, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def input_fields_batch(self, dyn: Dynamics, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         """``(N, n, m)``: :meth:`input_fields` at times ``t (N,)`` and states ``x (N, n)``."""
         return np.array([np.asarray(dyn.f(s, y), dtype=float) for s, y in zip(t, x, strict=True)])
 
-    def input_field_lipschitz(self, dyn: Any, lo: Any, hi: Any) -> tuple[float, ...]:
+    def input_field_lipschitz(self, dyn: Dynamics, lo: Any, hi: Any) -> tuple[float, ...]:
         """Lipschitz constants ``L_f^i`` of the input fields over the box ``[lo, hi]``."""
         return tuple(float(v) for v in dyn.lipschitz(lo, hi).f)
 
-    def closed_loop_matrix(self, dyn: Any, law: Any, t: float, x: np.ndarray) -> np.ndarray:
+    def closed_loop_matrix(self, dyn: Dynamics, law: Law, t: float, x: np.ndarray) -> np.ndarray:
         """The closed-loop Jacobian ``A(t)`` of Assumption "AS:exp" at ``(t, x)``."""
         return closed_loop_jacobian(dyn, law, t, x)
 
@@ -151,11 +177,11 @@ class LookaheadCoordinates:
         l = self.lookahead  # noqa: E741 - the paper's symbol
         return np.array([[1.0, 0.0, -l * np.sin(heading)], [0.0, 1.0, l * np.cos(heading)]])
 
-    def input_fields(self, dyn: Any, t: float, x: np.ndarray) -> np.ndarray:
+    def input_fields(self, dyn: Dynamics, t: float, x: np.ndarray) -> np.ndarray:
         """``(2, m)``: the input fields seen by ``p``, ``g_i = J_p(x) f_i(t, x)``."""
         return self.jacobian(x) @ np.asarray(dyn.f(t, x), dtype=float)
 
-    def input_fields_batch(self, dyn: Any, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def input_fields_batch(self, dyn: Dynamics, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         """``(N, 2, m)``: :meth:`input_fields` at times ``t (N,)`` and states ``x (N, 3)``."""
         x = np.asarray(x, dtype=float)
         l = self.lookahead  # noqa: E741 - the paper's symbol
@@ -166,7 +192,7 @@ class LookaheadCoordinates:
         fields = np.array([np.asarray(dyn.f(s, y), dtype=float) for s, y in zip(t, x, strict=True)])
         return jac @ fields
 
-    def input_field_lipschitz(self, dyn: Any, lo: Any, hi: Any) -> tuple[float, ...]:
+    def input_field_lipschitz(self, dyn: Dynamics, lo: Any, hi: Any) -> tuple[float, ...]:
         """``(1, l)``: ``g_v = (cos θ, sin θ)`` and ``g_ω = l(−sin θ, cos θ)``.
 
         Exact for the unicycle: both depend on θ only, with derivative norms 1 and l.
@@ -178,7 +204,7 @@ class LookaheadCoordinates:
             )
         return (1.0, self.lookahead)
 
-    def closed_loop_matrix(self, dyn: Any, law: Any, t: float, x: np.ndarray) -> np.ndarray:
+    def closed_loop_matrix(self, dyn: Dynamics, law: Law, t: float, x: np.ndarray) -> np.ndarray:
         """``∂(point law)/∂p`` at ``p(x)``: the matrix ``K`` of ``ė_p = K e_p − δ_p``."""
         point_law = getattr(law, "point_law", None)
         if point_law is None:
@@ -189,7 +215,7 @@ class LookaheadCoordinates:
         return np.asarray(point_law.jacobian(self.map(x)), dtype=float)
 
 
-def coordinates_for(dyn: Any) -> StateCoordinates | LookaheadCoordinates:
+def coordinates_for(dyn: Dynamics) -> StateCoordinates | LookaheadCoordinates:
     """The tube coordinates that fit ``dyn``: the look-ahead point for a unicycle.
 
     A dynamics object with a ``lookahead`` attribute (the unicycle) gets

@@ -9,11 +9,13 @@ geometry (:meth:`~ltlsyn.problem.Problem.check_geometry`).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
+
+import numpy as np
 
 from abstraction.dynamics.bounds import InputBounds
 from abstraction.dynamics.function_law import FunctionLaw
-from abstraction.dynamics.systems import Affine, InputAffine, Unicycle, single_integrator
+from abstraction.dynamics.systems import Affine, Dynamics, InputAffine, Unicycle, single_integrator
 from abstraction.exceptions import AbstractionError
 from abstraction.geometry.polytopes import Polytope, box
 from abstraction.geometry.regions import Ball
@@ -22,19 +24,32 @@ from ltlsyn.io.expressions import variables
 from ltlsyn.io.model import DynamicsSpec, Model, RegionSpec, load_model
 from ltlsyn.io.symbolic import compile_vector, derivative
 from ltlsyn.logic.formula import parse
+from ltlsyn.options import DynamicsKind
 from ltlsyn.problem import Problem, Region
 
 __all__ = ["load_problem", "problem_from_model", "region_from_spec", "dynamics_from_spec"]
+
+
+_T = TypeVar("_T")
+
+
+def _given(value: _T | None, key: str) -> _T:
+    """A field the model reader sets for this kind of entry (never None here)."""
+    if value is None:  # the reader checked the entry; a None here is a bug, not bad input
+        raise AssertionError(f"model entry {key!r} is missing a field its kind requires")
+    return value
 
 
 def region_from_spec(spec: RegionSpec, *, file: str | None = None) -> Region:
     """The region object of a model's region entry (a ball stays a :class:`Ball`)."""
     try:
         if spec.kind == "ball":
-            return Ball(centre=spec.center, radius=spec.radius)
+            centre = np.asarray(_given(spec.center, spec.key), dtype=float)
+            return Ball(centre=centre, radius=_given(spec.radius, spec.key))
         if spec.kind == "box":
-            return box(spec.bounds)
-        return Polytope(A=spec.A, b=spec.b)
+            return box(_given(spec.bounds, spec.key))
+        A = np.asarray(_given(spec.A, spec.key), dtype=float)
+        return Polytope(A=A, b=np.asarray(_given(spec.b, spec.key), dtype=float))
     except AbstractionError as exc:
         where = f"{file}: key '{spec.key}'" if file else f"key '{spec.key}'"
         raise ModelError(f"{where}: {exc}", file=file, key=spec.key) from None
@@ -44,12 +59,13 @@ def _expression_dynamics(spec: DynamicsSpec) -> InputAffine:
     """Input-affine dynamics from parsed expressions, with symbolic Jacobians."""
     n, m = spec.n, spec.m
     names = [f"x{i + 1}" for i in range(n)]
-    cols = [e for col in spec.f for e in col]  # spec.f[i][j]: component j of f_i
-    f0 = compile_vector(spec.f0, n_states=n)
+    drift = _given(spec.f0, "dynamics.f0")
+    cols = [e for col in _given(spec.f, "dynamics.f") for e in col]  # f[i][j]: component j of f_i
+    f0 = compile_vector(drift, n_states=n)
     fcols = compile_vector(cols, n_states=n)
-    jf0 = compile_vector([derivative(e, v) for e in spec.f0 for v in names], n_states=n)
+    jf0 = compile_vector([derivative(e, v) for e in drift for v in names], n_states=n)
     jf = compile_vector([derivative(e, v) for e in cols for v in names], n_states=n)
-    uses_t = any("t" in variables(e) for e in (*spec.f0, *cols))
+    uses_t = any("t" in variables(e) for e in (*drift, *cols))
     return InputAffine(
         n=n,
         m=m,
@@ -69,8 +85,9 @@ def _expression_feedback(spec: DynamicsSpec, lo: Any, hi: Any) -> FunctionLaw:
     """
     n, m = spec.n, spec.m
     names = [f"x{i + 1}" for i in range(n)]
-    g = compile_vector(spec.feedback, n_states=n)
-    jg = compile_vector([derivative(e, v) for e in spec.feedback for v in names], n_states=n)
+    feedback = _given(spec.feedback, "dynamics.feedback")
+    g = compile_vector(feedback, n_states=n)
+    jg = compile_vector([derivative(e, v) for e in feedback for v in names], n_states=n)
     return FunctionLaw(
         function=lambda x: g(0.0, x),
         jacobian_function=lambda x: jg(0.0, x).reshape(m, n),
@@ -83,19 +100,28 @@ def _expression_feedback(spec: DynamicsSpec, lo: Any, hi: Any) -> FunctionLaw:
     )
 
 
-def dynamics_from_spec(spec: DynamicsSpec) -> Any:
+def dynamics_from_spec(spec: DynamicsSpec) -> Dynamics:
     """The dynamics object of a model's ``[dynamics]`` table (without the feedback)."""
-    if spec.kind == "single_integrator":
-        return single_integrator(spec.n, spec.u_max)
-    if spec.kind == "unicycle":
-        return Unicycle(lookahead=spec.lookahead, v_max=spec.v_max, omega_max=spec.omega_max)
-    if spec.kind == "affine":
+    key = "dynamics"
+    if spec.kind is DynamicsKind.SINGLE_INTEGRATOR:
+        return single_integrator(spec.n, _given(spec.u_max, key))
+    if spec.kind is DynamicsKind.UNICYCLE:
+        return Unicycle(
+            lookahead=_given(spec.lookahead, key),
+            v_max=_given(spec.v_max, key),
+            omega_max=_given(spec.omega_max, key),
+        )
+    if spec.kind is DynamicsKind.AFFINE:
         if spec.u_box is not None:
             lo, hi = zip(*spec.u_box, strict=True)
             bounds = InputBounds.box(list(lo), list(hi))
         else:
-            bounds = InputBounds(H=spec.u_polytope_A, h=spec.u_polytope_b)
-        return Affine(A=spec.A, B=spec.B, c=spec.c, input_bounds=bounds)
+            H = np.asarray(_given(spec.u_polytope_A, key), dtype=float)
+            bounds = InputBounds(H=H, h=np.asarray(_given(spec.u_polytope_b, key), dtype=float))
+        A = np.asarray(_given(spec.A, key), dtype=float)
+        B = np.asarray(_given(spec.B, key), dtype=float)
+        c = None if spec.c is None else np.asarray(spec.c, dtype=float)
+        return Affine(A=A, B=B, c=c, input_bounds=bounds)
     return _expression_dynamics(spec)
 
 
@@ -109,7 +135,7 @@ def problem_from_model(model: Model) -> Problem:
 
     Examples
     --------
-    >>> from ltlsyn.model import load_model
+    >>> from ltlsyn.io import load_model
     >>> p = problem_from_model(load_model("models/paper_example1.toml"))
     >>> p.robust.text, p.feedback is not None
     ('FGr1_in', True)
@@ -121,6 +147,7 @@ def problem_from_model(model: Model) -> Problem:
         return ModelError(f"{where}: {message}", file=file, key=key)
 
     workspace = region_from_spec(model.workspace, file=file)
+    assert isinstance(workspace, Polytope)  # the model reader allows no ball as workspace
     regions = {r.name: region_from_spec(r, file=file) for r in model.regions}
     try:
         formula = parse(model.formula, regions=regions)
@@ -129,7 +156,7 @@ def problem_from_model(model: Model) -> Problem:
     feedback = None
     try:
         dyn = dynamics_from_spec(model.dynamics)
-        if model.dynamics.kind == "input_affine":
+        if model.dynamics.kind is DynamicsKind.INPUT_AFFINE:
             if model.dynamics.feedback is None:
                 raise err(
                     "dynamics.feedback",
@@ -147,7 +174,7 @@ def problem_from_model(model: Model) -> Problem:
         workspace=workspace,
         regions=regions,
         dyn=dyn,
-        x0=model.initial_state,
+        x0=np.asarray(model.initial_state, dtype=float),
         feedback=feedback,
         abstraction=model.abstraction,
         trigger=model.trigger,

@@ -23,10 +23,18 @@ from scipy.sparse.csgraph import breadth_first_order
 from abstraction.certify.fts import FTS, fts_to_dot
 from ltlsyn.exceptions import ProductError, ResourceLimitError
 from ltlsyn.planning.lasso import Lasso
-from ltlsyn.planning.plans import Plan
+from ltlsyn.planning.plans import Plan, Step
 from ltlsyn.planning.product import Product
+from ltlsyn.planning.stage import Planning
 
-__all__ = ["DEFAULT_MAX_STATES", "product_to_dot", "fts_plan_to_dot", "fts_to_hoa"]
+__all__ = [
+    "planning_dot",
+    "planning_files",
+    "DEFAULT_MAX_STATES",
+    "product_to_dot",
+    "fts_plan_to_dot",
+    "fts_to_hoa",
+]
 
 #: Above this many states a product drawing is unreadable; see ``max_states``.
 DEFAULT_MAX_STATES = 400
@@ -50,7 +58,7 @@ def _lasso_edges(prod: Product, highlight: Plan | Lasso) -> tuple[list[int], lis
             f"product_to_dot: highlight must be a Plan or a Lasso, not {type(highlight).__name__}"
         )
 
-    def edge(step: object, where: str) -> int:
+    def edge(step: Step, where: str) -> int:
         src = prod.state(step.cell, step.aut_state)
         dst = prod.state(step.next_cell, step.next_aut_state)
         if src >= 0 and dst >= 0:
@@ -105,9 +113,9 @@ def product_to_dot(
 
     Examples
     --------
-    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
-    >>> from ltlsyn.lasso import find_lasso
-    >>> from ltlsyn.product import build_product
+    >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.planning import find_lasso
+    >>> from ltlsyn.planning import build_product
     >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
     ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos=frozenset({"a"})),)),))
     >>> prod = build_product(FTS.from_edges([{"a"}], [(0, 0)]), aut, 0)
@@ -241,3 +249,35 @@ def fts_to_hoa(fts: FTS, cell0: int, atoms: Iterable[str]) -> str:
         lines.extend(targets[bounds[c] : bounds[c + 1]])
     lines.append("--END--")
     return "\n".join(lines) + "\n"
+
+
+def planning_dot(planning: Planning, *, max_states: int = DEFAULT_MAX_STATES) -> str:
+    """DOT of a planning stage's reachable product with the lasso highlighted.
+
+    A product with more than ``max_states`` reachable states is unreadable as a
+    drawing: then only the lasso's states and the edges among them are drawn,
+    and a comment at the top of the DOT text says so.
+    """
+    product, lasso = planning.product, planning.lasso
+    if product.n_states <= max_states or lasso is None:
+        try:
+            return product_to_dot(product, highlight=lasso, max_states=max_states)
+        except ResourceLimitError as exc:
+            if lasso is None:
+                return f"// {exc}\ndigraph product {{}}\n"
+    assert lasso is not None
+    n_lasso = lasso.prefix_edges.size + lasso.cycle_edges.size + 1
+    text = product_to_dot(product, highlight=lasso, lasso_only=True, max_states=n_lasso)
+    note = (
+        f"// the reachable product has {product.n_states} states, more than "
+        f"{max_states}: only the lasso's states and the edges among them are drawn\n"
+    )
+    return note + text
+
+
+def planning_files(planning: Planning) -> dict[str, str]:
+    """The files of a planning stage, by name: ``product.dot`` and (with a plan) ``plan.json``."""
+    files = {"product.dot": planning_dot(planning)}
+    if planning.plan is not None:
+        files["plan.json"] = planning.plan.to_json() + "\n"
+    return files

@@ -26,7 +26,7 @@ __all__ = ["OutputDir", "MANIFEST"]
 MANIFEST = ".ltlsyn-manifest.json"
 
 
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+def _atomic(path: Path, write: Callable[[Path], object]) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
@@ -59,7 +59,7 @@ class OutputDir:
     >>> import tempfile
     >>> with tempfile.TemporaryDirectory() as d:
     ...     out = OutputDir(d)
-    ...     out.write_text("report.json", "{}")
+    ...     _ = out.write_text("report.json", "{}")
     ...     sorted(p.name for p in Path(d).iterdir())
     ['.ltlsyn-manifest.json', 'report.json']
     """
@@ -113,7 +113,7 @@ class OutputDir:
             )
         return target
 
-    def write_with(self, name: str, write: Callable[[Path], None]) -> Path:
+    def write_with(self, name: str, write: Callable[[Path], object]) -> Path:
         """Write ``name`` by calling ``write(tmp_path)`` and renaming the result into place."""
         target = self._check_name(name)
         _atomic(target, write)

@@ -27,7 +27,10 @@ from matplotlib.patches import Circle, Polygon
 from shapely.geometry import LineString, Point
 
 from abstraction.geometry.regions import Ball
+from ltlsyn.execution.runs import Run
 from ltlsyn.execution.tube import coordinates_for
+from ltlsyn.io.output import OutputDir
+from ltlsyn.problem import Problem
 
 __all__ = ["plot_workspace", "plot_events", "plot_errors", "save_figures", "FIGURES"]
 
@@ -52,12 +55,13 @@ def _draw_polytope(ax: Any, region: Any, **style: Any) -> None:
 
 def _draw_region(ax: Any, region: Any, **style: Any) -> None:
     if isinstance(region, Ball):
-        ax.add_patch(Circle(np.asarray(region.centre)[:2], region.radius, **style))
+        cx, cy = np.asarray(region.centre, dtype=float)[:2]
+        ax.add_patch(Circle((float(cx), float(cy)), region.radius, **style))
     else:
         _draw_polytope(ax, region, **style)
 
 
-def plot_workspace(problem: Any, run: Any = None) -> Figure:
+def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
     """The workspace, regions (original solid, robust dashed), trajectories and ε-tube.
 
     For a 3-D workspace the projection on the first two coordinates is drawn.
@@ -66,8 +70,8 @@ def plot_workspace(problem: Any, run: Any = None) -> Figure:
 
     Examples
     --------
-    >>> from ltlsyn.model import load_model
-    >>> from ltlsyn.problem import problem_from_model
+    >>> from ltlsyn.io import load_model
+    >>> from ltlsyn.io import problem_from_model
     >>> fig = plot_workspace(problem_from_model(load_model("models/paper_example2.toml")))
     >>> len(fig.axes)
     1
@@ -90,7 +94,8 @@ def plot_workspace(problem: Any, run: Any = None) -> Figure:
         colours[name] = palette[k % len(palette)]
         _draw_region(ax, region, facecolor=colours[name], alpha=0.25, edgecolor=colours[name])
         centre = np.asarray(region.centre) if isinstance(region, Ball) else region.chebyshev_centre
-        ax.annotate(name, centre[:2], ha="center", va="center", fontsize=10, weight="bold")
+        xy = (float(centre[0]), float(centre[1]))
+        ax.annotate(name, xy, ha="center", va="center", fontsize=10, weight="bold")
     for atom, poly in sorted(problem.robust_regions().items()):
         name = problem.robust.atoms[atom].region
         _draw_polytope(ax, poly, fill=False, edgecolor=colours[name], linestyle="--", linewidth=1.0)
@@ -147,7 +152,7 @@ def plot_workspace(problem: Any, run: Any = None) -> Figure:
     return fig
 
 
-def plot_events(run: Any) -> Figure:
+def plot_events(run: Run) -> Figure:
     """Triggering instants over time: each sample at its time, height = time since the last.
 
     Samples forced by a law switch are drawn apart from triggered ones.
@@ -177,7 +182,7 @@ def plot_events(run: Any) -> Figure:
     return fig
 
 
-def plot_errors(problem: Any, run: Any) -> Figure:
+def plot_errors(problem: Problem, run: Run) -> Figure:
     """Components of ``e = φ(x) − φ(x_e)`` in tube coordinates over time, events marked."""
     fig = Figure(figsize=(7.5, 3.6), layout="constrained")
     ax = fig.add_subplot()
@@ -208,7 +213,7 @@ def _png(fig: Figure) -> Any:
     return write
 
 
-def save_figures(problem: Any, run: Any, out: Any) -> list[str]:
+def save_figures(problem: Problem, run: Run, out: OutputDir) -> list[str]:
     """Write :data:`FIGURES` for a problem and its run into the output directory ``out``."""
     figures = {
         "workspace.png": plot_workspace(problem, run),

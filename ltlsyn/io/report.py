@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from abstraction.certify.fts import fts_to_dot
+from ltlsyn.io.export import planning_files
 from ltlsyn.io.output import OutputDir
 from ltlsyn.pipeline import Solution
 
@@ -133,6 +134,8 @@ def trajectory_csv(solution: Solution) -> str:
     that time; usually 1, 2 when two law switches fall on one instant), else 0.
     """
     run = solution.run
+    if run is None:
+        raise ValueError("trajectory_csv: the solution has no run (it is unrealizable)")
     n = run.states.shape[1]
     header = ["t", *[f"xe{i + 1}" for i in range(n)], *[f"xr{i + 1}" for i in range(n)], "event"]
     pending: dict[float, int] = {}
@@ -164,7 +167,7 @@ def write_outputs(solution: Solution, out: OutputDir, *, figures: bool = True) -
         fts_dot = fts_to_dot(solution.abstraction.fts, name=solution.problem.name, highlight=cells)
         written.append(out.write_text("fts.dot", fts_dot).name)
     if solution.planning is not None:
-        for name, text in solution.planning.exports().items():
+        for name, text in planning_files(solution.planning).items():
             written.append(out.write_text(name, text).name)
     if solution.run is not None:
         written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)

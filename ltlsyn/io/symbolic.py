@@ -24,6 +24,9 @@ from ltlsyn.io.expressions import (
 
 __all__ = ["derivative", "compile_vector"]
 
+#: What evaluating a tree gives: an array of values, or one number (a constant).
+_Value = np.ndarray | np.float64
+
 
 def _simplify(expr: Expr) -> Expr:
     """Fold constants and drop neutral elements (keeps derivatives small)."""
@@ -146,13 +149,14 @@ def derivative(expr: Expr, var: str) -> Expr:
 
     Examples
     --------
+    >>> from ltlsyn.io.expressions import parse_expression, to_text
     >>> to_text(derivative(parse_expression("x1*sin(x2)", n_states=2), "x2"))
     '(x1 * cos(x2))'
     """
     return _simplify(_d(expr, var))
 
 
-def _eval(expr: Expr, env: dict[str, np.ndarray]) -> np.ndarray:
+def _eval(expr: Expr, env: dict[str, _Value]) -> _Value:
     if isinstance(expr, Num):
         return np.float64(expr.value)
     if isinstance(expr, Var):
@@ -184,6 +188,7 @@ def compile_vector(
 
     Examples
     --------
+    >>> from ltlsyn.io.expressions import parse_expression
     >>> F = compile_vector([parse_expression(s, n_states=2) for s in ("-x2", "x1*t")], n_states=2)
     >>> F(2.0, np.array([1.0, 3.0])).tolist()
     [-3.0, 2.0]
@@ -192,7 +197,7 @@ def compile_vector(
 
     def evaluate(t: float, x: np.ndarray) -> np.ndarray:
         xa = np.asarray(x, dtype=float)
-        env = {f"x{i + 1}": xa[..., i] for i in range(n_states)}
+        env: dict[str, _Value] = {f"x{i + 1}": xa[..., i] for i in range(n_states)}
         env["t"] = np.float64(t)
         shape = xa.shape[:-1]
         with np.errstate(all="ignore"):

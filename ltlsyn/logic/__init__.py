@@ -15,7 +15,7 @@ Examples
 >>> from ltlsyn.logic import parse, robustify, translate
 >>> phi = robustify(parse("F goal & G !wall", regions=["goal", "wall"]))
 >>> phi.text, translate(phi).accepts_lasso([set()], [{"goal_in"}])
-('F goal_in & G !wall_near', True)
+('Fgoal_in & G!wall_near', True)
 """
 
 from ltlsyn.logic.automaton import BuchiAutomaton, Cube, Guard, automaton_to_dot, label_of

@@ -172,7 +172,7 @@ def robustify(formula: Formula) -> RobustFormula:
 
     Examples
     --------
-    >>> from ltlsyn.formula import parse
+    >>> from ltlsyn.logic import parse
     >>> r = robustify(parse("F r2 & (!r2 U r1) & G !r3"))
     >>> r.text
     'Fr2_in & (!r2_near U r1_in) & G!r3_near'

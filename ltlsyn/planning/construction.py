@@ -285,7 +285,7 @@ def build_product(
 
     Examples
     --------
-    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
     >>> fts = FTS.from_edges([set(), {"a"}, set()], [(0, 1), (1, 2), (2, 0)])
     >>> see_a = Guard(cubes=(Cube(pos=frozenset({"a"})),))
     >>> other = Guard(cubes=(Cube(neg=frozenset({"a"})),))

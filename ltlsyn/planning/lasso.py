@@ -414,8 +414,9 @@ def find_lasso(
 
     Examples
     --------
-    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
-    >>> from ltlsyn.product import build_product
+    >>> from abstraction.certify import FTS
+    >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.planning import build_product
     >>> fts = FTS.from_edges([set(), {"a"}], [(0, 1), (1, 0), (1, 1)],
     ...                      centres=[[0.0, 0.0], [1.0, 0.0]])
     >>> true = Guard(cubes=(Cube(),))

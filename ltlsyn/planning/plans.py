@@ -301,9 +301,9 @@ def plan_from_lasso(lasso: Lasso) -> Plan:
 
     Examples
     --------
-    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
-    >>> from ltlsyn.lasso import find_lasso
-    >>> from ltlsyn.product import build_product
+    >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.planning import find_lasso
+    >>> from ltlsyn.planning import build_product
     >>> fts = FTS.from_edges([{"a"}], [(0, 0)])
     >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
     ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos=frozenset({"a"})),)),))
@@ -364,7 +364,7 @@ def find_plan(
 
     Examples
     --------
-    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
     >>> fts = FTS.from_edges([set(), {"a"}], [(0, 1), (1, 1)], centres=[[0, 0], [2, 0]])
     >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
     ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos=frozenset({"a"})),)),))

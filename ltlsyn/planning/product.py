@@ -76,7 +76,8 @@ class Product:
 
     Examples
     --------
-    >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
+    >>> from ltlsyn.planning import build_product
     >>> fts = FTS.from_edges([set(), {"a"}], [(0, 1), (1, 1)])
     >>> see_a = Guard(cubes=(Cube(pos=frozenset({"a"})),))
     >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
@@ -195,7 +196,8 @@ class Product:
 
         Examples
         --------
-        >>> from ltlsyn.automaton import BuchiAutomaton, Cube, Guard
+        >>> from ltlsyn.logic import BuchiAutomaton, Cube, Guard
+        >>> from ltlsyn.planning import build_product
         >>> aut = BuchiAutomaton(atoms=(), n_states=1, initial=0, accepting=frozenset({0}),
         ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(),)),))
         >>> prod = build_product(FTS.from_edges([set(), set()], [(0, 0)]), aut, 0)

@@ -85,40 +85,6 @@ class Planning:
             }
         return out
 
-    def product_dot(self, *, max_states: int) -> str:
-        """DOT of the reachable product with the lasso highlighted.
-
-        A product with more than ``max_states`` reachable states is unreadable as a
-        drawing: then only the lasso's states and the edges among them are drawn,
-        and a comment at the top of the DOT text says so.
-        """
-        from ltlsyn.io.export import product_to_dot
-
-        if self.product.n_states <= max_states or self.lasso is None:
-            try:
-                return product_to_dot(self.product, highlight=self.lasso, max_states=max_states)
-            except ResourceLimitError as exc:
-                if self.lasso is None:
-                    return f"// {exc}\ndigraph product {{}}\n"
-        n_lasso = self.lasso.prefix_edges.size + self.lasso.cycle_edges.size + 1
-        text = product_to_dot(
-            self.product, highlight=self.lasso, lasso_only=True, max_states=n_lasso
-        )
-        note = (
-            f"// the reachable product has {self.product.n_states} states, more than "
-            f"{max_states}: only the lasso's states and the edges among them are drawn\n"
-        )
-        return note + text
-
-    def exports(self) -> dict[str, str]:
-        """Files to write: ``plan.json`` and ``product.dot``."""
-        from ltlsyn.io.export import DEFAULT_MAX_STATES
-
-        files = {"product.dot": self.product_dot(max_states=DEFAULT_MAX_STATES)}
-        if self.plan is not None:
-            files["plan.json"] = self.plan.to_json() + "\n"
-        return files
-
 
 def initial_cell(problem: Problem, fts: FTS) -> int:
     """The cell containing the tube point of x0 (the look-ahead point for the unicycle)."""

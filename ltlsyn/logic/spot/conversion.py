@@ -16,6 +16,7 @@ from __future__ import annotations
 import weakref
 from typing import Any
 
+import numpy as np
 import spot
 from spot import buddy
 
@@ -115,8 +116,8 @@ def from_spot(aut: Any, *, formula: str = "") -> BuchiAutomaton:
             n_states=aut.num_states(),
             initial=aut.get_init_state_number(),
             accepting=accepting,
-            sources=sources,
-            targets=targets,
+            sources=np.array(sources, dtype=np.int64),
+            targets=np.array(targets, dtype=np.int64),
             guards=tuple(edge_guards),
             hoa=aut.to_str("hoa"),
             formula=formula,
@@ -151,6 +152,7 @@ def load_hoa(text: str) -> BuchiAutomaton:
 
     Examples
     --------
+    >>> from ltlsyn.logic.spot import translate
     >>> aut = load_hoa(translate("G F a").hoa)
     >>> aut.atoms, aut.accepts_lasso([], [{"a"}, set()]), aut.accepts_lasso([{"a"}], [set()])
     (('a',), True, False)

@@ -111,6 +111,7 @@ def are_equivalent(
 
     Examples
     --------
+    >>> from ltlsyn.logic.spot import translate
     >>> are_equivalent("a W b", "(a U b) | G a"), are_equivalent(translate("F a"), "G a")
     (True, False)
     """
@@ -126,6 +127,7 @@ def hoa_intersects(hoa_a: str, hoa_b: str) -> SpotCheck:
 
     Examples
     --------
+    >>> from ltlsyn.logic.spot import translate
     >>> hoa_intersects(translate("F a").hoa, translate("G !a").hoa).nonempty
     False
     """
