@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,8 +36,8 @@ from ltlsyn.io.model import load_model, model_from_dict
 from ltlsyn.logic.formula import parse
 from ltlsyn.logic.spot.parsing import MAX_FORMULA_ATOMS, MAX_FORMULA_CHARS, MAX_FORMULA_NODES
 from ltlsyn.problem import Problem
+from tests.paths import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 REGIONS = ("goal", "pit")
 
 #: A small valid model (single integrator, reach-avoid); tests change one thing each.

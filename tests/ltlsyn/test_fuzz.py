@@ -16,7 +16,6 @@ from __future__ import annotations
 import ast
 import json
 import signal
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -34,12 +33,12 @@ from ltlsyn.logic.budget import TranslationBudget
 from ltlsyn.logic.formula import Formula, parse
 from ltlsyn.logic.spot.translation import translate
 from ltlsyn.problem import Problem
+from tests.ltlsyn.io.test_expressions import CASES, HOSTILE
 from tests.ltlsyn.test_errors import changed, model_error
-from tests.ltlsyn.test_expr import CASES, HOSTILE
+from tests.paths import REPO
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGALRM"), reason="needs SIGALRM")
 
-REPO = Path(__file__).resolve().parents[2]
 MODELS = sorted((REPO / "models").glob("*.toml"))
 #: Far above what any case needs: a guard against hangs, not a speed check.
 CASE_SECONDS = 30.0

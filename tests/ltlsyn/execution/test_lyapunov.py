@@ -15,7 +15,7 @@ from ltlsyn.execution.lyapunov import (
     lyapunov_constants,
     unit_constants,
 )
-from tests.ltlsyn.event_systems import example1, example1_jacobian, stable_linear
+from tests.ltlsyn.execution.event_systems import example1, example1_jacobian, stable_linear
 
 
 @given(stable_linear())

@@ -26,7 +26,7 @@ from ltlsyn.execution.lyapunov import lyapunov_constants
 from ltlsyn.execution.simulation import simulate
 from ltlsyn.execution.trigger_design import state_difference_trigger
 from ltlsyn.execution.triggers import DeltaTrigger, KappaTrigger
-from tests.ltlsyn.event_systems import EPS
+from tests.ltlsyn.execution.event_systems import EPS
 
 positive = st.floats(1e-3, 10.0)
 

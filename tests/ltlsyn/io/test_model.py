@@ -1,6 +1,5 @@
 import copy
 import tomllib
-from pathlib import Path
 
 import pytest
 from hypothesis import given
@@ -9,8 +8,9 @@ from hypothesis import strategies as st
 from ltlsyn.exceptions import ModelError
 from ltlsyn.io.convert import problem_from_model
 from ltlsyn.io.model import load_model, model_from_dict
+from tests.paths import MALFORMED
 
-CORPUS = sorted((Path(__file__).parent / "malformed").glob("*.toml"))
+CORPUS = MALFORMED
 
 BASE = {
     "name": "reach-avoid",

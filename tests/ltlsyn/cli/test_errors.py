@@ -18,9 +18,9 @@ import pytest
 
 from ltlsyn.cli.main import main
 from ltlsyn.exceptions import LtlsynError, ModelError
+from tests.paths import MALFORMED as CORPUS
+from tests.paths import REPO
 
-REPO = Path(__file__).resolve().parents[2]
-CORPUS = sorted((Path(__file__).parent / "malformed").glob("*.toml"))
 SAMPLE = [p for p in CORPUS if p.stem in ("not_toml", "formula_next", "expression_import")]
 
 TINY = """name = "tiny"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -16,9 +15,9 @@ from ltlsyn.logic.robust import robustify
 from ltlsyn.logic.spot.conversion import load_hoa
 from ltlsyn.logic.spot.decisions import are_equivalent
 from ltlsyn.logic.spot.translation import translate
+from tests.paths import REPO
 
 PAPER_LIKE = "F r2 & (!r2 U r1) & G !r3"
-REPO = Path(__file__).resolve().parents[2]
 
 
 def rows(text: str) -> dict[str, list[str]]:

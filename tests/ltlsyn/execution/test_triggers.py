@@ -23,7 +23,7 @@ from ltlsyn.execution.triggers import (
     state_difference_radius,
 )
 from ltlsyn.execution.tube import LookaheadCoordinates, StateCoordinates, coordinates_for
-from tests.ltlsyn.event_systems import (
+from tests.ltlsyn.execution.event_systems import (
     EPS,
     example1,
     example1_delta_norm,

@@ -18,7 +18,7 @@ from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.lasso import Lasso, find_lasso
 from ltlsyn.planning.plans import Plan, Step, find_plan, plan_from_lasso
 from ltlsyn.planning.unrealizable import Unrealizable
-from tests.ltlsyn.random_fts import fts_systems
+from tests.ltlsyn.planning.random_fts import fts_systems
 from tests.reference.ltl import evaluate, formulas, to_spot
 
 A = Guard(cubes=(Cube(pos=frozenset({"a"})),))

@@ -24,7 +24,7 @@ from ltlsyn.execution.trigger_design import (
     state_difference_trigger,
 )
 from ltlsyn.execution.triggers import DeltaTrigger, EventFunction, PeriodicTrigger
-from tests.ltlsyn.event_systems import (
+from tests.ltlsyn.execution.event_systems import (
     EPS,
     STRIP_PATH,
     certified_route,

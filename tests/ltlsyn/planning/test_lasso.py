@@ -23,7 +23,7 @@ from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.costs import transition_costs
 from ltlsyn.planning.lasso import Lasso, _LayerBounds, find_lasso
 from ltlsyn.planning.unrealizable import Unrealizable, UnrealizableReason
-from tests.ltlsyn.random_fts import (
+from tests.ltlsyn.planning.random_fts import (
     BruteProduct,
     brute_product,
     buchi_automata,

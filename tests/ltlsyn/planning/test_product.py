@@ -14,7 +14,7 @@ from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.lasso import find_lasso
 from ltlsyn.planning.product import Product
 from ltlsyn.planning.unrealizable import Unrealizable
-from tests.ltlsyn.random_fts import brute_product, buchi_automata, fts_systems
+from tests.ltlsyn.planning.random_fts import brute_product, buchi_automata, fts_systems
 
 A = Guard(cubes=(Cube(pos=frozenset({"a"})),))
 NOT_A = Guard(cubes=(Cube(neg=frozenset({"a"})),))

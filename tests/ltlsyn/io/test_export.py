@@ -19,7 +19,7 @@ from ltlsyn.logic.spot.translation import translate
 from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.lasso import Lasso, find_lasso
 from ltlsyn.planning.plans import plan_from_lasso
-from tests.ltlsyn.random_fts import brute_product, fts_systems
+from tests.ltlsyn.planning.random_fts import brute_product, fts_systems
 from tests.reference.ltl import Lasso as Word
 from tests.reference.ltl import formulas, lassos, to_spot
 
