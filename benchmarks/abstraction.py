@@ -18,7 +18,7 @@ extrapolated linearly to all of them:
 The table also shows the median and 99th percentile of the laws' largest
 Lipschitz constant ``max_i L_γ^i`` (the event trigger's concern); the maximum
 is in the JSON (it comes from the thinnest cells, see ``margin`` and
-``max_gain`` in :mod:`abstraction.transitions`).
+``max_gain`` in :mod:`abstraction.certify.transitions`).
 
 Scene: workspace ``[0, 10]²`` contracted by ε = 0.1; ten fixed polytopic
 regions, five to be entered (ε-contracted, atoms ``*_in``) and five to be

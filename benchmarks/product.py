@@ -16,15 +16,15 @@ them that reaches the right edge (each N/5 cells thick).
 
 Implementations, in the same process on the same instance:
 
-* ``fast``: :func:`ltlsyn.product.build_product` (reachable part, one
-  vectorized pass) + :func:`ltlsyn.lasso.find_lasso` ``mode="fast"``;
+* ``fast``: :func:`ltlsyn.planning.build_product` (reachable part, one
+  vectorized pass) + :func:`ltlsyn.planning.find_lasso` ``mode="fast"``;
 * ``fast_early_stop``: the same search on a product explored on the fly that
   stops once a lasso is in sight (``stop_at_lasso=True``);
 * ``optimal``: the whole reachable product + ``mode="optimal"`` (exact minimum
   of prefix + cycle cost);
 * ``spot``: Spot's own on-the-fly product and emptiness check of the FTS (as a
-  Kripke-like HOA automaton, :func:`ltlsyn.export.fts_to_hoa`) with the
-  formula's automaton, via :func:`ltlsyn.spot_adapter.hoa_intersects`; only the
+  Kripke-like HOA automaton, :func:`ltlsyn.io.fts_to_hoa`) with the
+  formula's automaton, via :func:`ltlsyn.logic.spot.hoa_intersects`; only the
   check is timed (``seconds``), parsing is reported as ``parse_seconds``;
 * ``networkx``: the obvious Python implementation of the optimal search: the
   reachable product as an ``nx.DiGraph`` built by a loop, strongly connected
@@ -58,7 +58,7 @@ from ltlsyn.logic.spot.translation import translate
 from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.costs import transition_costs
 from ltlsyn.planning.lasso import Lasso, find_lasso
-from tests.ltlsyn.random_fts import grid_fts
+from tests.ltlsyn.planning.random_fts import grid_fts
 
 RESULTS = Path(__file__).parent / "results" / "product.json"
 FORMULAS = ("GF a & GF b & G !c", "F(a & F(b & F c))", "(!b U a) & F b & G !c")

@@ -15,7 +15,7 @@ process).  Columns: nodes, the effort and state count of each, wall seconds
 (median of the repeats; wall, not CPU time, since the work happens in child
 processes) and their ratio.  The cache of translations is cleared before each
 call.  Two last rows: the cost of isolation itself, the median round trip of
-an empty computation in a child process (:func:`ltlsyn.isolation.run_isolated`);
+an empty computation in a child process (:func:`ltlsyn.logic.isolation.run_isolated`);
 and the worst high-effort time over random formulas small enough to be
 translated in process (:func:`inline_sweep`), which is what justifies
 translating them there without a time bound.

@@ -7,7 +7,7 @@ with ``model``, ``trigger``, ``constants``, ``events`` (the initial sample exclu
 ``seconds`` (CPU seconds, median of the repeats; ``wall_seconds`` beside it),
 ``events_per_second``, and the periodic baseline
 measured in the same process: the largest period whose periodic run keeps the same
-tube error (:func:`ltlsyn.run.periodic_baseline`, bisection), its events and run time,
+tube error (:func:`ltlsyn.execution.periodic_baseline`, bisection), its events and run time,
 ``events_ratio_vs_periodic`` and ``seconds_ratio_vs_periodic``.
 
 Models.

@@ -5,7 +5,7 @@ the plan: the event-triggered trajectory's labels are read on the ORIGINAL
 regions (exact balls and polytopes, not their robust versions, not the cells),
 every boundary crossing is located by root finding on the dense output, and the
 resulting word is checked against the original formula (by Spot, in
-:func:`ltlsyn.spot_adapter.accepts_word`).
+:func:`ltlsyn.logic.accepts_word`).
 
 How no visit is missed: each region has a membership function ``g`` with
 ``g(x) ≤ 0`` exactly on the closed region and ``|g(x) − g(y)| ≤ ‖x − y‖``

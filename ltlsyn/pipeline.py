@@ -1,4 +1,4 @@
-"""The whole pipeline of DESIGN.md, stage by stage, with results as objects.
+"""The whole pipeline (docs/architecture.md), stage by stage, with results as objects.
 
 :func:`solve` runs, for a :class:`~ltlsyn.problem.Problem`:
 

@@ -69,7 +69,7 @@ class Problem:
         A given global feedback; the problem is then verified and event-triggered
         instead of synthesized.
     abstraction, trigger, simulation, planner, limits : option specs
-        As in a model file (:mod:`ltlsyn.model`).
+        As in a model file (:mod:`ltlsyn.io.model`).
     source : str, optional
         The model file, for messages and reports.
 
@@ -196,7 +196,7 @@ class Problem:
         - every region that must be entered has Chebyshev radius above the margin;
         - the initial position lies in the workspace, not inside a region the
           formula forces false at time 0 (an obstacle of ``G !wall``; see
-          :func:`~ltlsyn.spot_adapter.initially_false_atoms`), and its tube point
+          :func:`~ltlsyn.logic.spot.initially_false_atoms`), and its tube point
           in the contracted workspace (when the problem is synthesized).
         """
         ws = self.workspace

@@ -3,7 +3,7 @@
 An :class:`FTS` is plain data: cells as integer states ``0 … n_cells-1``, the
 label of each cell (the set of robust region names the cell lies in), and
 transitions as parallel integer arrays ``sources`` / ``targets``.  A transition
-``c → c'`` of an FTS built by :func:`abstraction.transitions.build_fts` carries
+``c → c'`` of an FTS built by :func:`abstraction.certify.build_fts` carries
 the local feedback law that realizes it (``laws[e]``) and a bound on the time it
 takes (``time_bounds[e]``, ``inf`` for a self-loop, which is an invariance
 law).  An FTS may also be built directly from a labelled graph
@@ -49,7 +49,7 @@ class FTS:
         self-loop (``sources[e] == targets[e]``) means "can stay forever".
     laws : sequence, optional
         ``laws[e]`` is the local feedback law realizing transition ``e``
-        (see :mod:`abstraction.laws`); ``None`` for a purely discrete FTS.
+        (see :mod:`abstraction.dynamics.laws`); ``None`` for a purely discrete FTS.
     time_bounds : array_like of float, optional
         Upper bound on the time transition ``e`` takes (``inf`` for self-loops).
     centres : array_like, shape (n_cells, n), optional

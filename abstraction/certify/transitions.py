@@ -12,7 +12,7 @@ the closed-loop velocity at vertex ``v_i`` under the vertex input ``u_i``:
 * ``n_j · ẋ_i ≥ μ > 0`` at *every* vertex (the flow condition).
 
 The law ``u(x) = Σ_i λ_i(x) u_i`` (barycentric interpolation, an
-:class:`~abstraction.laws.AffineLaw`) makes the closed loop affine on the
+:class:`~abstraction.dynamics.AffineLaw`) makes the closed loop affine on the
 simplex, so the conditions hold on every face by convexity: no trajectory
 leaves through a facet ``k ≠ j`` (it would have to cross it outward), ``u``
 stays in ``U``, and the distance to facet ``j``'s hyperplane, at most the
@@ -28,7 +28,7 @@ keeps it so) and holds an equilibrium (Brouwer).
 Choosing the vertex inputs
 --------------------------
 The conditions decouple per vertex: each ``u_i`` solves its own LP in ``m + 1``
-variables (:mod:`abstraction.vertex_lp` solves them all in one vectorized
+variables (:mod:`abstraction.certify.vertex_lp` solves them all in one vectorized
 batch; the method is stated there and measured by
 ``python -m benchmarks.abstraction``).  Feasibility is the certificate; among
 the feasible inputs we pick ones that are robust and make the law's Lipschitz
@@ -60,14 +60,14 @@ form replaces the LPs: exits use the constant input ``s (g_j − v_j)``
 (``K = 0``) at ``1 − input_reserve`` of the largest admissible speed in that
 direction; self-loops ``u = β (g − x)`` with ``β ≤ max_gain``.  Both go
 through the same vertex-condition check as the LP path
-(:func:`~abstraction.hvs.vertex_conditions`); the few transitions of cells
+(:func:`~abstraction.certify.vertex_conditions`); the few transitions of cells
 too thin for the closed form's slack to reach ``margin`` go to the LP path
 (the method is then reported as ``"closed-form+enumeration"``).
 
 Unicycle: the FTS is built on the *planar* partition for the look-ahead point
 ``p`` as a single integrator with the polygon inscribed in the disk of radius
 ``min(v_max, l ω_max)`` as input set, and every point law is wrapped in a
-:class:`~abstraction.laws.UnicycleLaw`.  The robot's centre is within ``l`` of
+:class:`~abstraction.dynamics.UnicycleLaw`.  The robot's centre is within ``l`` of
 ``p``: the caller must add ``l`` to the robustness margin ε when contracting
 and expanding the regions, so that labels of ``p``'s cells hold for the robot.
 
@@ -219,7 +219,7 @@ def certify_transitions(
     closed_form : bool
         Use the single integrator's closed form when it applies.
     lp_method : {"auto", "enumeration", "highs"}
-        See :mod:`abstraction.vertex_lp`.
+        See :mod:`abstraction.certify.vertex_lp`.
     polygon_sides : int
         Sides of the polygon inscribed in a unicycle's speed disk.
 
@@ -308,7 +308,7 @@ def certify_transitions(
 
 
 def fts_from_certificates(partition: Partition, certified: CertifiedTransitions) -> FTS:
-    """The :class:`~abstraction.fts.FTS` holding the certified transitions and their laws."""
+    """The :class:`~abstraction.certify.FTS` holding the certified transitions and their laws."""
     vertices = np.asarray(partition.points, dtype=float)[np.asarray(partition.simplices)]
     laws: tuple[Any, ...] = affine_laws(certified.K, certified.k, vertices[certified.sources])
     if certified.lookahead is not None:
@@ -341,8 +341,8 @@ def build_fts(
 
     The options are those of :func:`certify_transitions`; the FTS holds the
     partition's labels and centres, the transitions, their laws
-    (:class:`~abstraction.laws.AffineLaw`, or
-    :class:`~abstraction.laws.UnicycleLaw` for a unicycle) and time bounds.
+    (:class:`~abstraction.dynamics.AffineLaw`, or
+    :class:`~abstraction.dynamics.UnicycleLaw` for a unicycle) and time bounds.
 
     Examples
     --------

@@ -1,7 +1,7 @@
 """The Habets–van Schuppen vertex conditions on simplices, and the choice of vertex inputs.
 
 The conditions, the argument why they certify a transition, and how the
-vertex inputs are chosen are explained in :mod:`abstraction.transitions`,
+vertex inputs are chosen are explained in :mod:`abstraction.certify.transitions`,
 which assembles the FTS from the pieces here: the cells' geometry
 (:func:`simplex_geometry`), the independent check of the conditions
 (:func:`vertex_conditions`), the admissible input set with its reserve
@@ -246,7 +246,7 @@ def target_velocities(
     tau: np.ndarray,
     max_gain: float,
 ) -> TargetField:
-    """The target fields of step 2 in :mod:`abstraction.transitions`, with slack ``≥ tau``.
+    """The target fields of step 2 in :mod:`abstraction.certify.transitions`, with slack ``≥ tau``.
 
     Exits: the constant ``β (g_j − v_j)``; self-loops: ``β (g − v_i)`` with
     ``β ≤ max_gain`` (then the slack may fall below ``tau``).
@@ -307,7 +307,7 @@ def lp_vertex_inputs(
     max_gain: float,
     lp_method: str,
 ) -> VertexInputs:
-    """Vertex inputs by the batched vertex LPs (steps 1–3 in :mod:`abstraction.transitions`).
+    """Vertex inputs by the batched vertex LPs (steps 1–3 of the certify.transitions module).
 
     A transition is feasible when its best uniform slack ``t*`` is ``≥ margin``.
     Its inputs are, in order of preference: the exact inputs of the *fast*

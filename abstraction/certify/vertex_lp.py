@@ -1,7 +1,7 @@
 """Many tiny linear programs at once: the vertex LPs of the Habets–van Schuppen conditions.
 
 The vertex conditions of a transition decouple per vertex (see
-:mod:`abstraction.transitions`): each vertex's input is the solution of an LP
+:mod:`abstraction.certify.transitions`): each vertex's input is the solution of an LP
 in ``d = m + 1`` variables (the ``m`` inputs and one slack) with a dozen
 constraints.  A transition system of 10,000 cells needs over 100,000 of them,
 and one ``scipy.optimize.linprog`` call costs a few milliseconds of overhead

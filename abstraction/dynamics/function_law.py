@@ -3,7 +3,7 @@
 The paper's Example 1 chooses ``u = −x2`` (:func:`paper_example1_law`) rather
 than synthesizing local laws; such a law is a :class:`FunctionLaw`, with given
 or estimated Lipschitz constants ``L_γ^i`` (Assumption (A1)).  It follows the
-:class:`abstraction.laws.Law` protocol and is re-exported there.
+:class:`abstraction.dynamics.Law` protocol and is re-exported there.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 :class:`Polytope` normalizes ``{x : A x <= b}`` to unit rows, removes redundant
 rows, rejects unbounded or empty (interior-less) input, and computes exact
 vertices, volume and the Chebyshev ball.  :func:`box` builds axis-aligned boxes.
-Both are re-exported by :mod:`abstraction.regions`, where the ε-contraction and
+Both are re-exported by :mod:`abstraction.geometry`, where the ε-contraction and
 ε-expansion live.
 """
 

@@ -150,7 +150,7 @@ def cells_near(mesh: Mesh, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Indices (sorted) of the cells of every cube within two cubes of the box ``[lo, hi]``.
 
     While every point lies within half a grid step of its grid position (as
-    :func:`abstraction.mesh.snap_points` keeps them), a cell meeting the box descends
+    :func:`abstraction.partition._mesh.snap_points` keeps them), a cell meeting the box descends
     from a cube within one cube of it, and a cell sharing an edge with that one from
     a neighbouring cube: the result holds both.
     """

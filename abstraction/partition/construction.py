@@ -34,7 +34,7 @@ __all__ = ["build_partition", "DEGENERACY_RATIO", "SNAP_FRACTION", "GRID_ATTEMPT
 
 
 #: Before cutting, grid points move at most this fraction of the grid step onto nearby
-#: region faces (:func:`abstraction.mesh.snap_points`).
+#: region faces (:func:`abstraction.partition._mesh.snap_points`).
 SNAP_FRACTION = 0.25
 
 #: When the cuts leave a numerically flat cell (regions' facets meeting the grid in a

@@ -1,8 +1,8 @@
 """The ``ltlsyn solve`` and ``ltlsyn check`` subcommands (see :mod:`ltlsyn.cli`).
 
-``ltlsyn solve MODEL --out DIR`` runs the pipeline of DESIGN.md on a model file,
+``ltlsyn solve MODEL --out DIR`` runs the pipeline (docs/architecture.md) on a model file,
 prints a short summary with progress on the long stages, writes the outputs of
-:func:`ltlsyn.report.write_outputs`, and exits with
+:func:`ltlsyn.io.write_outputs`, and exits with
 
 - 0: the event-triggered trajectory satisfies the formula and the tube held,
 - 1: verification failed (the monitor found a violation, or the tube broke),
@@ -101,7 +101,7 @@ def add_check_command(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _time_limit(seconds: float | None) -> Any:
-    """The ``--time-limit`` deadline (see :mod:`ltlsyn.deadline`)."""
+    """The ``--time-limit`` deadline (see :mod:`ltlsyn.cli.deadline`)."""
 
     def error() -> ResourceLimitError:
         return ResourceLimitError(

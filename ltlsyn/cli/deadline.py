@@ -2,7 +2,7 @@
 
 :func:`deadline` raises the exception its caller chooses once ``seconds`` have
 passed.  The signal is handled between Python steps, so a long call inside C++
-(Spot, HiGHS) finishes first; :mod:`ltlsyn.isolation` runs such calls in a
+(Spot, HiGHS) finishes first; :mod:`ltlsyn.logic.isolation` runs such calls in a
 child process whose wait a signal does interrupt.  Where SIGALRM does not exist
 (Windows) the block runs without a deadline.
 """

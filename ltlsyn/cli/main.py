@@ -7,7 +7,7 @@ and append the ``add_`` function to :data:`COMMANDS`.
 
 Exit status: 0 success, 1 verification failed, 2 bad input (one line on
 stderr; ``--debug`` shows the traceback instead), 3 unrealizable (see
-:mod:`ltlsyn.commands` for ``solve`` and ``check``).
+:mod:`ltlsyn.cli.commands` for ``solve`` and ``check``).
 """
 
 from __future__ import annotations

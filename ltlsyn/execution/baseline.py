@@ -56,7 +56,7 @@ def periodic_baseline(
     """The largest sampling period with the same tube error as ``run``, by bisection.
 
     ``rerun(trigger)`` must simulate the same problem with the given trigger (a
-    :class:`~ltlsyn.triggers.PeriodicTrigger` with ``eps = run.eps`` is passed); a
+    :class:`~ltlsyn.execution.PeriodicTrigger` with ``eps = run.eps`` is passed); a
     rerun that stops with a :class:`~ltlsyn.exceptions.SimulationError` (a plan step
     that never reaches its exit facet under too slow sampling) counts as failing.
     The bracket starts at ``[p_lo, p_hi]`` with ``p_hi`` the run's duration and
@@ -75,7 +75,7 @@ def periodic_baseline(
 
     Examples
     --------
-    See ``tests/ltlsyn/test_simulate.py`` and ``benchmarks/trigger.py``.
+    See ``tests/ltlsyn/execution/test_simulation.py`` and ``benchmarks/trigger.py``.
     """
     if not rel_tol > 0.0:
         raise TriggerError("periodic_baseline: rel_tol must be > 0")

@@ -1,4 +1,4 @@
-"""The segment engine behind :mod:`ltlsyn.simulate`.
+"""The segment engine behind :mod:`ltlsyn.execution.simulation`.
 
 One :class:`Engine` per run integrates the reference and the event-triggered loop
 together (state ``z = (x, x_e)``) with ``scipy.integrate.solve_ivp``, one call per
@@ -12,7 +12,7 @@ function that dips below zero and recovers inside one step is skipped.  After ev
 segment the event functions are re-evaluated on a fine grid of the dense output
 (``check_per_step`` interior points per solver step); a violation before the
 segment's end is located by ``brentq`` on the dense output, the segment is cut there
-and the event taken (counted in :attr:`~ltlsyn.run.Run.recovered_events`).  Nothing
+and the event taken (counted in :attr:`~ltlsyn.execution.Run.recovered_events`).  Nothing
 is skipped silently; a dip narrower than the grid can still escape, which is the
 limit of any sampled check.
 
@@ -263,7 +263,7 @@ class Engine:
 
     # -- recording ---------------------------------------------------------------
     def record(self, t: np.ndarray, z: np.ndarray, dense: Any) -> None:
-        """Keep a segment's grid times, states and dense output for the :class:`~ltlsyn.run.Run`."""
+        """Keep a segment's grid times, states and dense output for the run."""
         self.segments.append((float(t[0]), float(t[-1]), dense))
         # A segment's first point repeats the previous segment's last one, except at
         # the start of a leg, where the reference has just restarted.

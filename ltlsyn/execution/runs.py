@@ -1,7 +1,7 @@
 """The result of an event-triggered simulation, and the periodic-sampling comparison.
 
-:class:`Run` holds what :func:`ltlsyn.simulate.simulate` and
-:func:`ltlsyn.simulate.simulate_plan` produce: the trajectories (dense enough to
+:class:`Run` holds what :func:`ltlsyn.execution.simulate` and
+:func:`ltlsyn.execution.simulate_plan` produce: the trajectories (dense enough to
 redraw the paper's figures), the samples (events) with their kinds and delays, the
 law switches, and the summary figures — number of events (the sample at the start
 is counted separately), minimum and mean inter-event time, and the tube error

@@ -4,7 +4,7 @@
 local laws of a plan, each time the reference loop (continuous feedback) and the
 event-triggered loop (input held between samples, ``u = γ(x_e(t_k))``) side by
 side; the mechanics (segments, exact event location, the re-check of the dense
-output, restarts, the Zeno guard, delays) are in :mod:`ltlsyn.engine`.
+output, restarts, the Zeno guard, delays) are in :mod:`ltlsyn.execution.engine`.
 
 Plans (:func:`simulate_plan`).  Each step's law runs until the event-triggered state
 crosses the hyperplane of the step's exit facet (the facet of ``cell`` shared with
@@ -82,15 +82,16 @@ def simulate(
     x : array_like, shape (n,)
         Initial state (both loops start there).
     trigger : trigger or TriggerDesign
-        When to sample (:mod:`ltlsyn.triggers`, :class:`~ltlsyn.delays.DelayTolerantTrigger`).
+        When to sample (:mod:`ltlsyn.execution.triggers`,
+        :class:`~ltlsyn.execution.DelayTolerantTrigger`).
     horizon : float
         Simulated time.
     t : float
         Initial time.
     delays : ConstantDelay or UniformDelay, optional
-        Transmission delays of the samples (:mod:`ltlsyn.delays`).
+        Transmission delays of the samples (:mod:`ltlsyn.execution.delays`).
     coordinates : optional
-        Tube coordinates (default :func:`ltlsyn.tube.coordinates_for`).
+        Tube coordinates (default :func:`ltlsyn.execution.coordinates_for`).
     options : SimulationOptions, optional
         Integrator and guard settings.
 
@@ -198,11 +199,11 @@ def simulate_plan(
     Returns
     -------
     Run
-        With one :class:`~ltlsyn.run.LegRecord` per executed step.
+        With one :class:`~ltlsyn.execution.LegRecord` per executed step.
 
     Examples
     --------
-    See ``tests/ltlsyn/test_simulate.py`` (a hand-made plan on a triangulated square).
+    See ``tests/ltlsyn/execution/test_simulation.py`` (a hand-made plan on a triangulated square).
     """
     opts = options or SimulationOptions()
     if not isinstance(laps, int) or laps < 0:

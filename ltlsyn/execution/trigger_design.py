@@ -3,7 +3,7 @@
 The trigger kinds (:class:`DeltaTrigger` of eq. (E:event), the
 :class:`StateDifferenceTrigger` of Proposition "sufficiency", the
 :class:`KappaTrigger` of the earlier work, :class:`PeriodicTrigger`) live in
-:mod:`ltlsyn.trigger_kinds` and are re-exported here.  This module builds them:
+:mod:`ltlsyn.execution.triggers` and are re-exported here.  This module builds them:
 :func:`delta_trigger`, :func:`state_difference_trigger` and :func:`kappa_trigger`
 turn ε, the constants (``ε1 = (c1 c3)/(c2 c4) ε``, or ``ε / G(T)`` for a
 finite-horizon gain) and the Lipschitz constants of the dynamics and the law into a
@@ -239,17 +239,17 @@ class TriggerDesign:
     eps : float, optional
         Tube radius ε (all kinds but periodic).
     constants : ConstantsChoice or its name, or given constants
-        ``"lyapunov"``: :func:`~ltlsyn.lyapunov.lyapunov_constants` of the closed-loop
+        ``"lyapunov"``: :func:`~ltlsyn.execution.lyapunov_constants` of the closed-loop
         matrix in tube coordinates at the step's start state (needs it Hurwitz);
-        ``"horizon"``: :func:`~ltlsyn.lyapunov.horizon_gain` of that matrix over the
+        ``"horizon"``: :func:`~ltlsyn.execution.horizon_gain` of that matrix over the
         step's horizon (no stability needed: exit laws of constant velocity have
         ``K = 0``); ``"auto"``: whichever of the two gives the larger ε1.  These are
         exact for linear error dynamics; when the matrix differs at nearby points they
         are marked estimated.  ``"estimated"``:
-        :func:`~ltlsyn.lyapunov.estimate_constants` along the reference over
+        :func:`~ltlsyn.execution.estimate_constants` along the reference over
         ``estimate_horizon``; ``"unit"``: the paper's choice.  A
-        :class:`~ltlsyn.lyapunov.LyapunovConstants` or
-        :class:`~ltlsyn.lyapunov.HorizonGain` is used as given.
+        :class:`~ltlsyn.execution.LyapunovConstants` or
+        :class:`~ltlsyn.execution.HorizonGain` is used as given.
     period : float, optional
         The period (periodic only).
     lo, hi : array_like, optional

@@ -20,11 +20,11 @@ terminal event.
 * :class:`PeriodicTrigger` — periodic sampling, the baseline.
 
 In tube coordinates other than the state (the unicycle's look-ahead point,
-:mod:`ltlsyn.tube`) ``f_i`` is replaced by the input field seen in those
+:mod:`ltlsyn.execution.tube`) ``f_i`` is replaced by the input field seen in those
 coordinates, ``g_i = J f_i``; the state difference is always the full state's.
 
 Building them from ε and the constants, and per law of a plan, is
-:mod:`ltlsyn.triggers` (which re-exports everything here).
+:mod:`ltlsyn.execution.trigger_design` (which re-exports everything here).
 """
 
 from __future__ import annotations
@@ -404,7 +404,7 @@ class PeriodicTrigger:
     """Periodic sampling with a fixed period: ``g(s) = t_k + period − s``.
 
     ``eps``, when given, is the tube radius it is compared at (reports, and a plan
-    step's time limit, see :class:`~ltlsyn.simulate.SimulationOptions`).
+    step's time limit, see :class:`~ltlsyn.execution.SimulationOptions`).
 
     Examples
     --------

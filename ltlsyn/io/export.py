@@ -5,8 +5,8 @@ it with readable node names (``c<cell> q<state>`` and the cell's label), the
 initial states marked by an arrow, accepting states double-circled, and the
 lasso of a plan highlighted: prefix edges blue, cycle edges red, each numbered
 in the order the plan takes them.  The FTS drawing is
-:func:`abstraction.fts.fts_to_dot`, with a plan's cells filled
-(:func:`fts_plan_to_dot`).  A plan goes to JSON by :meth:`ltlsyn.plan.Plan.to_json`.
+:func:`abstraction.certify.fts_to_dot`, with a plan's cells filled
+(:func:`fts_plan_to_dot`).  A plan goes to JSON by :meth:`ltlsyn.planning.Plan.to_json`.
 
 :func:`fts_to_hoa` writes the FTS as a Kripke-like automaton (atoms on states)
 for Spot, so that Spot can decide on its own whether the FTS has a run the
@@ -91,7 +91,7 @@ def product_to_dot(
     Parameters
     ----------
     prod : Product
-        The product (:func:`ltlsyn.product.build_product`).
+        The product (:func:`ltlsyn.planning.build_product`).
     highlight : Plan or Lasso, optional
         Drawn on top: states of the lasso filled, prefix edges blue and cycle
         edges red, numbered ``p1, p2, …`` and ``c1, c2, …`` in plan order.
@@ -186,7 +186,7 @@ def product_to_dot(
 
 
 def fts_plan_to_dot(fts: FTS, plan: Plan | None = None, *, name: str = "fts") -> str:
-    """DOT text of the FTS (:func:`abstraction.fts.fts_to_dot`), a plan's cells filled.
+    """DOT text of the FTS (:func:`abstraction.certify.fts_to_dot`), a plan's cells filled.
 
     Examples
     --------
@@ -204,7 +204,7 @@ def fts_to_hoa(fts: FTS, cell0: int, atoms: Iterable[str]) -> str:
 
     State ``c`` carries the full cube of ``label(c)`` over ``atoms`` (each atom
     true or false), and a run ``c0 c1 c2 …`` reads ``label(c0) label(c1) …`` —
-    the same word the product reads (:mod:`ltlsyn.product`).  Its intersection
+    the same word the product reads (:mod:`ltlsyn.planning.product`).  Its intersection
     with a formula's automaton is non-empty exactly when the product has an
     accepting lasso.
 

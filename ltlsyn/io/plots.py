@@ -12,7 +12,7 @@ The paper's figures, for any model:
   the event-triggered trajectory over time, events marked (Figure 2).
 
 Each returns a :class:`matplotlib.figure.Figure`; :func:`save_figures` writes them
-as PNG files through an :class:`~ltlsyn.output.OutputDir` (atomically).  Plotting
+as PNG files through an :class:`~ltlsyn.io.OutputDir` (atomically).  Plotting
 is kept out of the algorithms: these functions only read a problem and a run.
 """
 

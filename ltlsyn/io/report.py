@@ -2,7 +2,7 @@ r"""What ``ltlsyn solve`` writes: ``report.json``, exports, the trajectory and f
 
 :func:`report` turns a :class:`~ltlsyn.pipeline.Solution` into the JSON-ready
 report; :func:`write_outputs` writes every file through an
-:class:`~ltlsyn.output.OutputDir` (atomically, deleting nothing):
+:class:`~ltlsyn.io.OutputDir` (atomically, deleting nothing):
 
 ============== ===========================================================
 file            content
@@ -13,7 +13,7 @@ fts.dot         the FTS (plan cells highlighted), for a synthesized problem
 product.dot     the reachable product with the lasso highlighted (size-capped)
 plan.json       the plan: prefix and cycle steps
 trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time (event: samples sent)
-\\*.png          the figures of :mod:`ltlsyn.plots`
+\\*.png          the figures of :mod:`ltlsyn.io.plots`
 ============== ===========================================================
 """
 

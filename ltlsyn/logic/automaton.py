@@ -1,7 +1,7 @@
 """Büchi automata with state-based acceptance, as plain data of ours.
 
 A :class:`BuchiAutomaton` is produced from a formula by
-:func:`ltlsyn.spot_adapter.translate` (Spot does the translation); this module
+:func:`ltlsyn.logic.translate` (Spot does the translation); this module
 holds the data and the fast evaluation of edge guards on cell labels.
 
 A *label* is a ``frozenset`` of atom names: the atoms true in a cell.  A guard

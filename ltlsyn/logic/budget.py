@@ -1,6 +1,6 @@
 """Budgets and results of the bounded formula translation (data only).
 
-:func:`ltlsyn.spot_adapter.translate_bounded` does the work; this module holds
+:func:`ltlsyn.logic.translate_bounded` does the work; this module holds
 what it is given (:class:`TranslationBudget`) and what it returns
 (:class:`Translation`, with the :class:`Effort` that produced the automaton).
 """
@@ -20,17 +20,17 @@ __all__ = ["TranslationBudget", "DEFAULT_BUDGET", "Effort", "Translation"]
 class TranslationBudget:
     """Time and memory Spot's translator may spend on one formula.
 
-    See the notes of :mod:`ltlsyn.spot_adapter` for how the budget is spent.
+    See the notes of :mod:`ltlsyn.logic.spot` for how the budget is spent.
 
     Parameters
     ----------
     high_effort_seconds : float
         Budget of the high-effort translation
-        (:data:`~ltlsyn.spot_adapter.TRANSLATION_OPTIONS`) of a formula above
-        :data:`~ltlsyn.spot_adapter.INLINE_NODES` nodes, in a child process.
+        (:data:`~ltlsyn.logic.spot.TRANSLATION_OPTIONS`) of a formula above
+        :data:`~ltlsyn.logic.spot.INLINE_NODES` nodes, in a child process.
     fallback_seconds : float
         Budget of the low-effort translation
-        (:data:`~ltlsyn.spot_adapter.FALLBACK_OPTIONS`) tried next.
+        (:data:`~ltlsyn.logic.spot.FALLBACK_OPTIONS`) tried next.
     memory_bytes : int
         Memory each attempt may add to the size of this process.
 
@@ -72,14 +72,14 @@ class Effort(Enum):
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class Translation:
-    """The result of :func:`~ltlsyn.spot_adapter.translate_bounded`.
+    """The result of :func:`~ltlsyn.logic.translate_bounded`.
 
     Parameters
     ----------
     automaton : BuchiAutomaton
     effort : Effort
-        ``HIGH`` (:data:`~ltlsyn.spot_adapter.TRANSLATION_OPTIONS`) or ``LOW``
-        (:data:`~ltlsyn.spot_adapter.FALLBACK_OPTIONS`, when the high-effort
+        ``HIGH`` (:data:`~ltlsyn.logic.spot.TRANSLATION_OPTIONS`) or ``LOW``
+        (:data:`~ltlsyn.logic.spot.FALLBACK_OPTIONS`, when the high-effort
         translation ran out of its budget).
     isolated : bool
         Whether Spot ran in a child process under the budget.

@@ -7,9 +7,9 @@ the workspace.  :func:`parse` reads a formula in Spot's syntax
 (there is no "next instant" in continuous time: the formula must be
 stutter-invariant), checks that every atom names a region, and records the NNF
 and, for each atom, whether it occurs positively, negatively or both, which is
-what the ε-robust formula (:mod:`ltlsyn.robust`) needs.
+what the ε-robust formula (:mod:`ltlsyn.logic.robust`) needs.
 
-Spot does the parsing (:func:`ltlsyn.spot_adapter.parse_ltl`); the size limit is
+Spot does the parsing (:func:`ltlsyn.logic.spot.parse_ltl`); the size limit is
 :data:`MAX_FORMULA_NODES` nodes of the NNF syntax tree.
 """
 

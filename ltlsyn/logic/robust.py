@@ -8,7 +8,7 @@ In the negation normal form of φ,
    of the ε-expanded region ``X_p^-ε`` (points within ε of ``X_p``).
 
 The paper's ``π_j^-ε ≅ X_j^-ε ∪ (X \ X^ε)`` reduces to ``X_j^-ε`` because the
-workspace itself is contracted (DESIGN.md: a plan never comes within ε of its
+workspace itself is contracted (docs/architecture.md: a plan never comes within ε of its
 boundary).  Proposition "robust": a trajectory satisfying φ^ε satisfies φ when
 perturbed by at most ε.  Names follow docs/conventions.md; a region name equal to
 another region's robust name (regions ``a`` and ``a_in``) is rejected, since the
@@ -158,7 +158,7 @@ def robustify(formula: Formula) -> RobustFormula:
     Parameters
     ----------
     formula : Formula
-        φ, from :func:`ltlsyn.formula.parse`.
+        φ, from :func:`ltlsyn.logic.parse`.
 
     Returns
     -------

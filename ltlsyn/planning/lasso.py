@@ -392,7 +392,7 @@ def find_lasso(
     Parameters
     ----------
     prod : Product
-        From :func:`ltlsyn.product.build_product`.  ``mode="optimal"`` needs a
+        From :func:`ltlsyn.planning.build_product`.  ``mode="optimal"`` needs a
         complete product (not one built with ``stop_at_lasso``).
     mode : {"fast", "optimal"}
         ``"fast"``: any accepting lasso, linear time (shortest prefix in steps to

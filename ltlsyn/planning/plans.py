@@ -354,9 +354,9 @@ def find_plan(
         The cell containing x0.
     mode : {"fast", "optimal"}
         Any accepting lasso, or one of minimum prefix + cycle cost, in the
-        reachable product (see :func:`ltlsyn.lasso.find_lasso`).
+        reachable product (see :func:`ltlsyn.planning.find_lasso`).
     cost : {"distance", "steps"} or array_like, optional
-        Cost per FTS transition (:func:`ltlsyn.lasso.transition_costs`).
+        Cost per FTS transition (:func:`ltlsyn.planning.transition_costs`).
 
     Returns
     -------

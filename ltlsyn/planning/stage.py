@@ -2,9 +2,9 @@
 
 :func:`plan_problem` locates the initial cell (the cell of the tube point of
 x0: the look-ahead point for the unicycle), builds the product of the FTS and
-the automaton of φ^ε (:func:`ltlsyn.product.build_product`), searches it
-(:func:`ltlsyn.lasso.find_lasso`, in the problem's planner mode) and projects
-the lasso on cells (:func:`ltlsyn.plan.plan_from_lasso`).  The result keeps the
+the automaton of φ^ε (:func:`ltlsyn.planning.build_product`), searches it
+(:func:`ltlsyn.planning.find_lasso`, in the problem's planner mode) and projects
+the lasso on cells (:func:`ltlsyn.planning.plan_from_lasso`).  The result keeps the
 product so it can be exported and reported.
 """
 

@@ -333,7 +333,7 @@ def substitute_literals(nnf: str, positive: Mapping[str, str], negative: Mapping
 
     Each occurrence of an atom ``p`` not under ``!`` becomes ``positive[p]``, each
     ``!p`` becomes ``!negative[p]``.  This is the mechanical step of the paper's
-    construction of φ^ε (:func:`ltlsyn.robust.robustify` chooses the names).
+    construction of φ^ε (:func:`ltlsyn.logic.robustify` chooses the names).
 
     Examples
     --------

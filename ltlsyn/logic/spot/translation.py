@@ -214,7 +214,7 @@ def translate_bounded(
 def translate(formula: FormulaLike, *, budget: TranslationBudget | None = None) -> BuchiAutomaton:
     """Büchi automaton with state-based acceptance of a formula, by Spot's translator.
 
-    For synthesis pass the ε-robust formula φ^ε (:func:`ltlsyn.robust.robustify`):
+    For synthesis pass the ε-robust formula φ^ε (:func:`ltlsyn.logic.robustify`):
     a run of the product that satisfies it is what the paper's Problem "P:1" asks.
     The translation is bounded in time and memory (:func:`translate_bounded`).
 

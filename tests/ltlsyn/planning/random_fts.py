@@ -1,6 +1,6 @@
 """Small random FTSs and Büchi automata, and brute-force references for the discrete layer.
 
-The references here use nothing of ``ltlsyn.product`` / ``ltlsyn.lasso``: plain
+The references here use nothing of ``ltlsyn.planning.product`` / ``ltlsyn.planning.lasso``: plain
 Python loops over the FTS transitions and automaton edges (guards evaluated by
 their cubes), a naive reachability search, and Floyd–Warshall on a dense
 matrix over all pairs ``(cell, q)``.
