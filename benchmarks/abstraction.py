@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from abstraction.certify.conditions import input_set, lp_vertex_inputs, simplex_geometry
 from abstraction.certify.transitions import certify_transitions, fts_from_certificates
-from abstraction.certify.vertex_conditions import input_set, lp_vertex_inputs, simplex_geometry
 from abstraction.dynamics.bounds import InputBounds
 from abstraction.dynamics.systems import Affine, Unicycle, single_integrator
 from abstraction.geometry.polytopes import Polytope, box

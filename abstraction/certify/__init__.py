@@ -19,18 +19,18 @@ Examples
 (18, True)
 """
 
+from abstraction.certify.conditions import (
+    SimplexGeometry,
+    VertexConditions,
+    simplex_geometry,
+    vertex_conditions,
+)
 from abstraction.certify.fts import FTS, fts_to_dot
 from abstraction.certify.transitions import (
     CertifiedTransitions,
     build_fts,
     certify_transitions,
     fts_from_certificates,
-)
-from abstraction.certify.vertex_conditions import (
-    SimplexGeometry,
-    VertexConditions,
-    simplex_geometry,
-    vertex_conditions,
 )
 from abstraction.certify.vertex_lp import SmallLPSolution, solve_small_lps
 

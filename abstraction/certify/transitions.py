@@ -81,8 +81,7 @@ from typing import Any
 
 import numpy as np
 
-from abstraction.certify.fts import FTS
-from abstraction.certify.vertex_conditions import (
+from abstraction.certify.conditions import (
     SimplexGeometry,
     VertexConditions,
     closed_form_vertex_inputs,
@@ -91,6 +90,7 @@ from abstraction.certify.vertex_conditions import (
     simplex_geometry,
     vertex_conditions,
 )
+from abstraction.certify.fts import FTS
 from abstraction.dynamics.laws import affine_laws, interpolation_coefficients, unicycle_laws
 from abstraction.dynamics.systems import Affine, Dynamics, Unicycle
 from abstraction.exceptions import DimensionError, DynamicsError, LawError

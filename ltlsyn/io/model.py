@@ -187,11 +187,11 @@ def _dynamics(value: Any, where: S.Where, n_work: int) -> DynamicsSpec:
     )
     if kind is None:
         raise (where / "kind").error(f"missing; choose one of {', '.join(DYNAMICS_KINDS)}")
-    if kind == "single_integrator":
+    if kind is DynamicsKind.SINGLE_INTEGRATOR:
         S.check_keys(data, where, required=["kind"], optional=["u_max"])
         u_max = S.number(data.get("u_max", 1.0), where / "u_max", positive=True)
         return DynamicsSpec(kind=kind, n=n_work, m=n_work, u_max=u_max)
-    if kind == "unicycle":
+    if kind is DynamicsKind.UNICYCLE:
         S.check_keys(data, where, required=["kind"], optional=["lookahead", "v_max", "omega_max"])
         if n_work != 2:
             raise where.error(
@@ -205,7 +205,7 @@ def _dynamics(value: Any, where: S.Where, n_work: int) -> DynamicsSpec:
             v_max=S.number(data.get("v_max", 1.0), where / "v_max", positive=True),
             omega_max=S.number(data.get("omega_max", 2.0), where / "omega_max", positive=True),
         )
-    if kind == "affine":
+    if kind is DynamicsKind.AFFINE:
         S.check_keys(
             data, where, required=["kind", "A", "B"], optional=["c", "u_box", "u_polytope"]
         )
@@ -340,7 +340,8 @@ def model_from_dict(data: Any, *, file: str | None = None) -> Model:
     if len(state) != dynamics.n:
         raise (top / "initial" / "state").error(
             f"has {len(state)} components; {dynamics.kind} dynamics have state "
-            f"dimension {dynamics.n}" + (" (x, y, θ)" if dynamics.kind == "unicycle" else "")
+            f"dimension {dynamics.n}"
+            + (" (x, y, θ)" if dynamics.kind is DynamicsKind.UNICYCLE else "")
         )
     description = S.string(data.get("description", ""), top / "description")
     return Model(

@@ -58,7 +58,7 @@ def _trigger(value: Any, where: S.Where) -> TriggerSpec:
     period = None
     if "period" in data:
         period = S.number(data["period"], where / "period", positive=True)
-    if kind == "periodic" and period is None:
+    if kind is TriggerKind.PERIODIC and period is None:
         raise (where / "period").error("missing; periodic sampling needs a period in seconds")
     return TriggerSpec(kind=kind, constants=constants, period=period)
 

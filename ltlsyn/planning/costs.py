@@ -13,6 +13,7 @@ import numpy as np
 
 from abstraction.certify.fts import FTS
 from ltlsyn.exceptions import ProductError
+from ltlsyn.options import PlanCost
 
 __all__ = ["transition_costs"]
 
@@ -45,7 +46,7 @@ def transition_costs(
     ([5.0, 0.0], [1.0, 1.0])
     """
     if isinstance(cost, str):
-        if cost == "distance":
+        if cost == PlanCost.DISTANCE:
             if fts.centres is None:
                 raise ProductError(
                     "cost='distance' needs cell centres, and this FTS has none; build it with "
@@ -53,7 +54,7 @@ def transition_costs(
                 )
             delta = fts.centres[fts.targets] - fts.centres[fts.sources]
             values = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-        elif cost == "steps":
+        elif cost == PlanCost.STEPS:
             values = np.ones(fts.n_transitions)
         else:
             raise ProductError(

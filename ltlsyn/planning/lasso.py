@@ -45,7 +45,7 @@ import numpy as np
 from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
 from ltlsyn.exceptions import ProductError
-from ltlsyn.options import SEARCH_MODES
+from ltlsyn.options import SEARCH_MODES, SearchMode
 from ltlsyn.planning.costs import transition_costs
 from ltlsyn.planning.product import Product
 from ltlsyn.planning.unrealizable import Unrealizable, UnrealizableReason
@@ -433,7 +433,7 @@ def find_lasso(
         )
     if mode not in SEARCH_MODES:
         raise ProductError(f"find_lasso: mode={mode!r} is not one of {SEARCH_MODES}")
-    if mode == "optimal" and not prod.complete:
+    if mode == SearchMode.OPTIMAL and not prod.complete:
         raise ProductError(
             "find_lasso: mode='optimal' needs the whole reachable product, and this one was "
             "built with stop_at_lasso=True; build it again without stop_at_lasso"
@@ -444,4 +444,4 @@ def find_lasso(
     costs.flags.writeable = False
     if prod.initial.size == 0:
         return _unrealizable(prod, np.zeros(prod.n_states, dtype=bool))
-    return _fast(prod, costs) if mode == "fast" else _optimal(prod, costs)
+    return _fast(prod, costs) if mode == SearchMode.FAST else _optimal(prod, costs)

@@ -328,7 +328,7 @@ def test_highs_block_lp_certifies_the_same_transitions_as_enumeration():
 
 
 def test_vertex_conditions_checker_rejects_a_broken_law():
-    from abstraction.certify.vertex_conditions import simplex_geometry, vertex_conditions
+    from abstraction.certify.conditions import simplex_geometry, vertex_conditions
 
     part = random_partition(np.random.default_rng(2), 2)
     geo = simplex_geometry(part)
