@@ -4,6 +4,15 @@ Every error this package raises on bad input derives from
 :class:`AbstractionError`, and where it fits also from a builtin
 (``ValueError`` for wrong values, ``RuntimeError`` for resource limits), so
 callers can catch either.  Messages name what is wrong, where, and the fix.
+
+Examples
+--------
+>>> from abstraction.geometry import Polytope
+>>> try:
+...     Polytope(A=[[1.0, 0.0]], b=[1.0])
+... except GeometryError as exc:
+...     isinstance(exc, ValueError), type(exc).__name__
+(True, 'UnboundedRegionError')
 """
 
 from __future__ import annotations

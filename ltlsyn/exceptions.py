@@ -5,7 +5,16 @@ Every error :mod:`ltlsyn` raises on bad input derives from
 :mod:`abstraction` package are kept as they are (they derive from
 :class:`abstraction.exceptions.AbstractionError`); :data:`USER_ERRORS` holds
 both bases, which is what the CLI catches.  Spot's own exceptions never
-escape: the Spot adapter converts them to the classes below.
+escape: the Spot package (:mod:`ltlsyn.logic.spot`) converts them to the classes below.
+
+Examples
+--------
+>>> from ltlsyn.logic import parse
+>>> try:
+...     parse("F goal", regions=["gaol"])
+... except FormulaError as exc:
+...     isinstance(exc, ValueError), type(exc).__name__
+(True, 'UnknownAtomError')
 """
 
 from __future__ import annotations

@@ -120,6 +120,19 @@ def vertex_conditions(
     Returns
     -------
     VertexConditions
+
+    Examples
+    --------
+    The triangle (0,0), (1,0), (0,1) under the constant field (1, 1): it leaves
+    through facet 0 (opposite vertex 0, the hypotenuse) and crosses no other facet.
+
+    >>> from abstraction.partition import Partition
+    >>> tri = Partition(points=[[0, 0], [1, 0], [0, 1]], simplices=[[0, 1, 2]],
+    ...                 labels=[set()], region_names=[])
+    >>> field = np.ones((2, 3, 2))
+    >>> cond = vertex_conditions(simplex_geometry(tri), [0, 0], [0, -1], field)
+    >>> cond.certified(0.5).tolist(), round(float(cond.outward[0]), 6)
+    ([True, False], 1.414214)
     """
     cells = np.asarray(cells, dtype=np.int64)
     facets = np.asarray(facets, dtype=np.int64)

@@ -40,7 +40,13 @@ def _facet_keys(simplices: np.ndarray) -> np.ndarray:
 
 
 def neighbours(simplices: np.ndarray) -> np.ndarray:
-    """``neighbours[c, i]``: the cell sharing the facet opposite local vertex ``i`` (or -1)."""
+    """``neighbours[c, i]``: the cell sharing the facet opposite local vertex ``i`` (or -1).
+
+    Examples
+    --------
+    >>> neighbours(np.array([[0, 1, 2], [1, 3, 2]])).tolist()  # two triangles of a square
+    [[1, -1, -1], [-1, 0, -1]]
+    """
     c, k = simplices.shape
     keys = _facet_keys(simplices)
     order = np.lexsort(keys.T[::-1])

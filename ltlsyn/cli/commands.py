@@ -197,7 +197,15 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    """Run ``ltlsyn check``: validate without solving; returns the exit status."""
+    """Run ``ltlsyn check``: validate without solving; returns the exit status.
+
+    Examples
+    --------
+    >>> run_check(argparse.Namespace(model="models/paper_example1.toml"))  # doctest: +ELLIPSIS
+    models/paper_example1.toml: ok — paper-example-1, 2-D state, verify the given feedback
+    ...
+    0
+    """
     from ltlsyn.pipeline import robust_automaton
 
     problem = _load(args.model)

@@ -75,7 +75,14 @@ def periodic_baseline(
 
     Examples
     --------
-    See ``tests/ltlsyn/execution/test_simulation.py`` and ``benchmarks/trigger.py``.
+    The paper's Example 1, event-triggered, against periodic sampling with its tube:
+
+    >>> import ltlsyn
+    >>> problem = ltlsyn.load_problem("models/paper_example1.toml")
+    >>> run = ltlsyn.execute(problem)
+    >>> base = periodic_baseline(run, lambda trig: ltlsyn.execute(problem, trigger=trig))
+    >>> base.tube_error <= run.tube_error, base.events > run.n_events
+    (True, True)
     """
     if not rel_tol > 0.0:
         raise TriggerError("periodic_baseline: rel_tol must be > 0")

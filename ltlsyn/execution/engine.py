@@ -88,6 +88,15 @@ class SimulationOptions:
         ``constants="horizon"`` (``max_step_time`` when the FTS has no time bound).
     max_step_time : float
         Step time limit when the FTS has no time bound.
+
+    Examples
+    --------
+    >>> SimulationOptions(rtol=1e-10).rtol
+    1e-10
+    >>> SimulationOptions(zeno_floor=0)
+    Traceback (most recent call last):
+    ...
+    ltlsyn.exceptions.TriggerError: SimulationOptions: zeno_floor = 0 must be a number > 0
     """
 
     rtol: float = 1e-8

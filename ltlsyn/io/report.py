@@ -54,6 +54,14 @@ def build_report(solution: Solution) -> dict[str, Any]:
     ``tube_coordinates``, ``satisfied``, ``periodic_equivalent_events``, …},
     ``monitor`` {``prefix``, ``cycle``, ``periodic_part``, ``crossings``},
     ``timings`` {stage: seconds}.
+
+    Examples
+    --------
+    >>> import ltlsyn
+    >>> solution = ltlsyn.solve(ltlsyn.load_problem("models/paper_example1.toml"), baseline=False)
+    >>> report = build_report(solution)
+    >>> report["status"], report["simulation"]["events"], report["plan"]
+    ('satisfied', 9, None)
     """
     p = solution.problem
     out: dict[str, Any] = {
@@ -67,7 +75,7 @@ def build_report(solution: Solution) -> dict[str, Any]:
         "epsilon": p.eps,
         "margin": p.margin,
         "dynamics": getattr(p.dyn, "name", type(p.dyn).__name__),
-        "status": solution.status,
+        "status": solution.status.value,
         "automaton": {
             "states": solution.aut.n_states,
             "edges": solution.aut.n_edges,

@@ -90,7 +90,17 @@ def table(value: Any, where: Where) -> Mapping[str, Any]:
 
 
 def number(value: Any, where: Where, *, positive: bool = False, nonnegative: bool = False) -> float:
-    """``value`` as a finite float (booleans are not numbers)."""
+    """``value`` as a finite float (booleans are not numbers).
+
+    Examples
+    --------
+    >>> number(2, Where("m.toml", "spec.epsilon"), positive=True)
+    2.0
+    >>> number(True, Where("m.toml", "spec.epsilon"))
+    Traceback (most recent call last):
+    ...
+    ltlsyn.exceptions.ModelError: m.toml: key 'spec.epsilon': expected a number, got bool True
+    """
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise where.error(f"expected a number, got {_describe(value)}")
     x = float(value)

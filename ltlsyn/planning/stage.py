@@ -103,6 +103,15 @@ def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton) -> Planning:
     ResourceLimitError
         The product space (cells × automaton states, what the build allocates)
         exceeds ``limits.max_product_states``; checked before building.
+
+    Examples
+    --------
+    >>> import ltlsyn
+    >>> problem = ltlsyn.load_problem("models/reach_avoid_affine.toml")
+    >>> planning = plan_problem(problem, ltlsyn.abstract(problem).fts,
+    ...                         ltlsyn.robust_automaton(problem))
+    >>> planning.plan is not None, planning.unrealizable is None
+    (True, True)
     """
     cell0 = initial_cell(problem, fts)
     mode = problem.planner.mode
