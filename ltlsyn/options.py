@@ -58,11 +58,19 @@ class DynamicsKind(enum.StrEnum):
 
 
 class TriggerKind(enum.StrEnum):
-    """The event triggers of Section IV, and periodic sampling."""
+    """The event triggers of Section IV, their dynamic variant, the oracle, periodic sampling.
+
+    ``DYNAMIC_DELTA`` integrates the bound of Proposition "pr:e" and lets ``‖δ‖``
+    grow while the bound is far below ε; ``ORACLE`` simulates the reference and
+    samples when the error itself nears ε (a lower bound for benchmarks, no
+    guarantee under model error).
+    """
 
     DELTA = "delta"
+    DYNAMIC_DELTA = "dynamic_delta"
     STATE_DIFFERENCE = "state_difference"
     KAPPA = "kappa"
+    ORACLE = "oracle"
     PERIODIC = "periodic"
 
 

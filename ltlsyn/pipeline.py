@@ -39,9 +39,9 @@ from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import ResourceLimitError, SimulationError
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
-from ltlsyn.execution.engine import SimulationOptions
 from ltlsyn.execution.lyapunov import LyapunovConstants
 from ltlsyn.execution.runs import Run
+from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import TriggerDesign
 from ltlsyn.execution.triggers import Trigger

@@ -5,7 +5,10 @@
   (:func:`certify_transitions` gives the raw arrays);
 * :func:`vertex_conditions` — the independent check of the conditions;
 * :func:`solve_small_lps` — the batched tiny LPs behind the vertex inputs;
-* :class:`FTS` — cells, labels, transitions, laws and time bounds, as data.
+* :class:`FTS` — cells, labels, transitions, laws and time bounds, as data;
+* :func:`certify_route` — one continuous piecewise-affine law over a route of
+  cells, certified by one LP (:class:`RouteCertificate`; :func:`halo_cells` the
+  cells around a route its extension covers).
 
 Examples
 --------
@@ -26,6 +29,7 @@ from abstraction.certify.conditions import (
     vertex_conditions,
 )
 from abstraction.certify.fts import FTS, fts_to_dot
+from abstraction.certify.routes import RouteCertificate, certify_route, halo_cells
 from abstraction.certify.transitions import (
     CertifiedTransitions,
     build_fts,
@@ -47,4 +51,7 @@ __all__ = [
     "vertex_conditions",
     "SmallLPSolution",
     "solve_small_lps",
+    "certify_route",
+    "RouteCertificate",
+    "halo_cells",
 ]

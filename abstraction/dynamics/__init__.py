@@ -6,7 +6,9 @@
 * :class:`InputBounds` (polytopic input sets) and :class:`LipschitzBounds`;
 * the :class:`Law` protocol and the laws: :class:`AffineLaw` (a certified
   transition's ``u = Kx + k``), :class:`UnicycleLaw`, :class:`FunctionLaw` (a
-  given global feedback such as :func:`paper_example1_law`).
+  given global feedback such as :func:`paper_example1_law`), and
+  :class:`PiecewiseAffineLaw` (inputs at mesh vertices, interpolated in each
+  simplex: a route law).
 
 Examples
 --------
@@ -28,6 +30,7 @@ from abstraction.dynamics.laws import (
     interpolation_coefficients,
     unicycle_laws,
 )
+from abstraction.dynamics.piecewise import Mesh, PiecewiseAffineLaw, project_onto_polytope
 from abstraction.dynamics.systems import (
     Affine,
     Dynamics,
@@ -55,4 +58,7 @@ __all__ = [
     "unicycle_laws",
     "interpolation_coefficients",
     "paper_example1_law",
+    "PiecewiseAffineLaw",
+    "Mesh",
+    "project_onto_polytope",
 ]

@@ -15,7 +15,7 @@ Examples
 [[0.5, 3.5], [0.5, 1.5]]
 """
 
-from abstraction.geometry.polytopes import RELATIVE_TOLERANCE, Polytope, box
+from abstraction.geometry.polytopes import RELATIVE_TOLERANCE, Polytope, box, simplex_distance
 from abstraction.geometry.regions import Ball, chebyshev_radius, contract, expand
 
 __all__ = [
@@ -25,5 +25,6 @@ __all__ = [
     "contract",
     "expand",
     "chebyshev_radius",
+    "simplex_distance",
     "RELATIVE_TOLERANCE",
 ]

@@ -24,7 +24,7 @@ from abstraction.exceptions import (
     UnboundedRegionError,
 )
 
-__all__ = ["Polytope", "box", "RELATIVE_TOLERANCE"]
+__all__ = ["Polytope", "box", "simplex_distance", "RELATIVE_TOLERANCE"]
 
 #: Geometric tolerance relative to a polytope's scale (see :attr:`Polytope.tol`).
 RELATIVE_TOLERANCE = 1e-9
@@ -369,3 +369,30 @@ def box(bounds: Sequence[Sequence[float]]) -> Polytope:
     n = bnd.shape[0]
     eye = np.eye(n)
     return Polytope(A=np.vstack([-eye, eye]), b=np.concatenate([-bnd[:, 0], bnd[:, 1]]))
+
+
+def simplex_distance(vertices: Any, x: Any) -> float:
+    """Euclidean distance from ``x`` to the simplex with the given vertices (any dimension).
+
+    The nearest point is the projection onto the simplex's affine hull when its
+    barycentric coordinates are all ≥ 0; otherwise it lies on a face opposite a
+    vertex with a negative coordinate, and the search recurses there.
+
+    Examples
+    --------
+    >>> tri = [[0, 0], [1, 0], [0, 1]]
+    >>> simplex_distance(tri, [0.2, 0.2]), simplex_distance(tri, [2.0, 0.0])
+    (0.0, 1.0)
+    >>> round(simplex_distance(tri, [1.0, 1.0]), 12)
+    0.707106781187
+    """
+    V = np.asarray(vertices, dtype=float)
+    y = np.asarray(x, dtype=float)
+    if len(V) == 1:
+        return float(np.linalg.norm(y - V[0]))
+    E = (V[1:] - V[0]).T  # (n, k)
+    coef, *_ = np.linalg.lstsq(E, y - V[0], rcond=None)
+    lam = np.r_[1.0 - coef.sum(), coef]
+    if (lam >= -1e-12).all():
+        return float(np.linalg.norm(y - V[0] - E @ coef))
+    return min(simplex_distance(np.delete(V, i, axis=0), y) for i in np.flatnonzero(lam < 0))

@@ -11,7 +11,11 @@
 * delays — :class:`ConstantDelay`, :class:`UniformDelay`, the Lambert-W bound
   (:func:`delay_bound`);
 * simulation — :func:`simulate` (one law) and :func:`simulate_plan` (a plan's
-  laws), returning a :class:`Run`; :func:`periodic_baseline` for the comparison.
+  laws), returning a :class:`Run`; :func:`periodic_baseline` for the comparison;
+* route segments (docs/route_laws.md) — :func:`simulate_route` runs a
+  :class:`~ltlsyn.planning.SegmentedPlan` with one reference per segment and its
+  route law, under :func:`route_trigger`'s triggers: the paper's static ones with the
+  segment's constants, :class:`DynamicDeltaTrigger`, :class:`OracleTrigger`.
 
 Examples
 --------
@@ -34,7 +38,6 @@ from ltlsyn.execution.delays import (
     UniformDelay,
     delay_bound,
 )
-from ltlsyn.execution.engine import SimulationOptions
 from ltlsyn.execution.linearization import closed_loop_jacobian, estimate_constants
 from ltlsyn.execution.lyapunov import (
     HorizonGain,
@@ -43,7 +46,15 @@ from ltlsyn.execution.lyapunov import (
     lyapunov_constants,
     unit_constants,
 )
-from ltlsyn.execution.runs import SAMPLE_KINDS, DenseTrajectory, LegRecord, Run
+from ltlsyn.execution.route_triggers import (
+    DynamicDeltaTrigger,
+    OracleTrigger,
+    SegmentBounds,
+    route_trigger,
+)
+from ltlsyn.execution.routes import segments_of, simulate_route
+from ltlsyn.execution.runs import SAMPLE_KINDS, DenseTrajectory, HandoverKind, LegRecord, Run
+from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import (
     TriggerDesign,
@@ -96,6 +107,13 @@ __all__ = [
     "LegRecord",
     "DenseTrajectory",
     "SAMPLE_KINDS",
+    "HandoverKind",
+    "SegmentBounds",
+    "DynamicDeltaTrigger",
+    "OracleTrigger",
+    "route_trigger",
+    "simulate_route",
+    "segments_of",
     "PeriodicBaseline",
     "periodic_baseline",
 ]

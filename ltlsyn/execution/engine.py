@@ -54,79 +54,12 @@ from ltlsyn.exceptions import (
 )
 from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.runs import DenseTrajectory, LegRecord, Run
+from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.trigger_design import TriggerDesign
 from ltlsyn.execution.triggers import EventFunction, Trigger
 from ltlsyn.execution.tube import TubeCoordinates
 
-__all__ = ["SimulationOptions", "Leg", "Engine"]
-
-
-@dataclass(frozen=True, kw_only=True)
-class SimulationOptions:
-    """Integrator and guard settings.
-
-    Parameters
-    ----------
-    rtol, atol : float
-        solve_ivp tolerances (the defaults of the model files).
-    method : str
-        solve_ivp method with dense output (``"RK45"``, ``"DOP853"``, …).
-    max_step : float
-        solve_ivp's largest step.
-    check_per_step : int
-        Interior re-check points per solver step (≥ 1).
-    zeno_floor : float
-        Smallest allowed inter-event time of a triggered sample.
-    max_events : int
-        Stop with :class:`~ltlsyn.exceptions.ResourceLimitError` beyond this many samples.
-    self_loop_time : float
-        Time spent on a self-loop step of a plan.
-    step_timeout : float
-        Safety factor on a plan step's time limit ``T_e (1 + ε/h)`` (``T_e`` the FTS time
-        bound, ``h`` the height of the cell over its exit facet): a step that has not
-        crossed its exit facet by then is an error.  The limit is also the horizon of
-        ``constants="horizon"`` (``max_step_time`` when the FTS has no time bound).
-    max_step_time : float
-        Step time limit when the FTS has no time bound.
-
-    Examples
-    --------
-    >>> SimulationOptions(rtol=1e-10).rtol
-    1e-10
-    >>> SimulationOptions(zeno_floor=0)
-    Traceback (most recent call last):
-    ...
-    ltlsyn.exceptions.TriggerError: SimulationOptions: zeno_floor = 0 must be a number > 0
-    """
-
-    rtol: float = 1e-8
-    atol: float = 1e-10
-    method: str = "RK45"
-    max_step: float = math.inf
-    check_per_step: int = 4
-    zeno_floor: float = 1e-7
-    max_events: int = 100_000
-    self_loop_time: float = 5.0
-    step_timeout: float = 1.5
-    max_step_time: float = 1000.0
-
-    def __post_init__(self) -> None:
-        for name in (
-            "rtol",
-            "atol",
-            "max_step",
-            "zeno_floor",
-            "self_loop_time",
-            "step_timeout",
-            "max_step_time",
-        ):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not value > 0 or math.isnan(value):
-                raise TriggerError(f"SimulationOptions: {name} = {value!r} must be a number > 0")
-        if not isinstance(self.check_per_step, int) or self.check_per_step < 1:
-            raise TriggerError("SimulationOptions: check_per_step must be an integer ≥ 1")
-        if not isinstance(self.max_events, int) or self.max_events < 1:
-            raise TriggerError("SimulationOptions: max_events must be an integer ≥ 1")
+__all__ = ["Leg", "Engine"]
 
 
 @dataclass(frozen=True)
@@ -282,17 +215,27 @@ class Engine:
         self.blocks.append(z[:, skip:].T)
 
     # -- one segment -------------------------------------------------------------
+    def trigger_checks(self) -> list[_Check]:
+        """The trigger's event (none while a sample is in flight: it is armed only then)."""
+        if self.pending:
+            return []
+        g = self.event_fn
+        assert g is not None  # bound at every sample
+        if g.on_state:  # a trigger that reads the whole augmented state
+            return [_Check("trigger", -1, g.scalar, g.batch)]
+        n = self.n
+        return [
+            _Check(
+                "trigger",
+                -1,
+                lambda s, z: g(s, z[n : 2 * n]),
+                lambda s, zs: g.values(s, zs[:, n : 2 * n]),
+            )
+        ]
+
     def _checks(self, plane: Any) -> list[_Check]:
         n = self.n
-        checks = []
-        if not self.pending:  # the trigger is armed only when no sample is in flight
-            g = self.event_fn
-            assert g is not None  # bound at every sample
-            checks.append(
-                _Check(
-                    "trigger", -1, lambda s, z: g(s, z[n:]), lambda s, zs: g.values(s, zs[:, n:])
-                )
-            )
+        checks = self.trigger_checks()
         if plane is not None:
             normal, offset = plane
             cmap = self.coords.map
@@ -300,30 +243,41 @@ class Engine:
                 _Check(
                     "exit",
                     +1,
-                    lambda s, z: float(normal @ cmap(z[n:])) - offset,
-                    lambda s, zs: cmap(zs[:, n:]) @ normal - offset,
+                    lambda s, z: float(normal @ cmap(z[n : 2 * n])) - offset,
+                    lambda s, zs: cmap(zs[:, n : 2 * n]) @ normal - offset,
                 )
             )
         return checks
 
-    def segment(
-        self, law: Law, t0: float, z0: np.ndarray, t_stop: float, plane: Any
-    ) -> tuple[float, np.ndarray, str]:
-        """Integrate from ``(t0, z0)`` to the first event or ``t_stop``: ``(t, z, kind)``."""
-        dyn, n = self.dyn, self.n
-        u_held = self.u_applied
-        checks = self._checks(plane)
-        for check in checks:
-            if check.value(t0, z0) * check.direction >= 0.0:
-                return t0, z0, check.kind
-        if t_stop <= t0:
-            return t0, z0, "stop"
+    def _leg_rhs(self, law: Law) -> Callable[[float, np.ndarray], np.ndarray]:
+        """``ż`` of the reference under ``law`` and the loop under the held input."""
+        dyn, n, u_held = self.dyn, self.n, self.u_applied
 
         def rhs(s: float, z: np.ndarray) -> np.ndarray:
             x, x_e = z[:n], z[n:]
             u = np.asarray(law(x), dtype=float).reshape(-1)
             return np.concatenate((dyn.rhs(s, x, u), dyn.rhs(s, x_e, u_held)))
 
+        return rhs
+
+    def segment(
+        self,
+        t0: float,
+        z0: np.ndarray,
+        t_stop: float,
+        checks: Sequence[_Check],
+        rhs: Callable[[float, np.ndarray], np.ndarray],
+    ) -> tuple[float, np.ndarray, str]:
+        """Integrate ``ż = rhs`` from ``(t0, z0)`` to the first event or ``t_stop``.
+
+        Returns ``(t, z, kind)``; ``kind`` is the event's, or ``"stop"``.
+        """
+        n = self.n
+        for check in checks:
+            if check.value(t0, z0) * check.direction >= 0.0:
+                return t0, z0, check.kind
+        if t_stop <= t0:
+            return t0, z0, "stop"
         events = []
         for check in checks:
             fn = check.value
@@ -348,7 +302,8 @@ class Engine:
         )
         if sol.status == -1:
             raise SimulationError(
-                f"integrator failed on [{t0:.6g}, {t_stop:.6g}] from x_e = {z0[n:].tolist()}: "
+                f"integrator failed on [{t0:.6g}, {t_stop:.6g}] from x_e = "
+                f"{z0[n : 2 * n].tolist()}: "
                 f"{sol.message}; lower rtol/atol or check the dynamics"
             )
         if sol.t.size > 2:  # the last step may be cut short by an event or t_stop
@@ -418,7 +373,9 @@ class Engine:
             while True:
                 arrival = min((s.arrival for s in self.pending), default=math.inf)
                 t_stop = min(deadline, arrival)
-                t, z, kind = self.segment(leg.law, t, z, t_stop, leg.plane)
+                t, z, kind = self.segment(
+                    t, z, t_stop, self._checks(leg.plane), self._leg_rhs(leg.law)
+                )
                 if kind == "stop":
                     if t >= arrival:
                         kind = "arrival"
@@ -465,7 +422,7 @@ class Engine:
         n = self.n
         times = np.concatenate(self.times) if self.times else np.zeros(0)
         z = np.vstack(self.blocks) if self.blocks else np.zeros((0, 2 * n))
-        reference, states = z[:, :n], z[:, n:]
+        reference, states = z[:, :n], z[:, n : 2 * n]
         diff = self.coords.map(reference) - self.coords.map(states)
         return Run(
             times=times,

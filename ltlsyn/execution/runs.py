@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,7 @@ from ltlsyn.exceptions import SimulationError
 __all__ = [
     "SAMPLE_KINDS",
     "DenseTrajectory",
+    "HandoverKind",
     "LegRecord",
     "Run",
 ]
@@ -34,12 +36,36 @@ __all__ = [
 SAMPLE_KINDS = ("initial", "trigger", "switch", "late")
 
 
+class HandoverKind(StrEnum):
+    """How an executed route segment ended (docs/route_laws.md, "Hand-over").
+
+    ``ENTRY``: the event-triggered state entered one of the next segment's entry
+    cells (the reference restarts at it).  ``FALLBACK``: the reference may have
+    crossed the segment's exit facet (the reference restarts at the nearest point of
+    the next segment's entry cells).  ``REFERENCE``: the reference crossed the exit
+    facet (the oracle trigger's generator knows it).  ``STAY``: a stay is over.
+    ``END``: the last segment of the run.
+
+    Examples
+    --------
+    >>> HandoverKind("entry") is HandoverKind.ENTRY
+    True
+    """
+
+    ENTRY = "entry"
+    FALLBACK = "fallback"
+    REFERENCE = "reference"
+    STAY = "stay"
+    END = "end"
+
+
 @dataclass(frozen=True, eq=False)
 class DenseTrajectory:
     """The integrator's dense output of a run, segment by segment.
 
     ``segments[i] = (t0, t1, sol)`` with ``sol`` a :class:`scipy.integrate.OdeSolution`
-    of the augmented state ``(x, x_e)`` on ``[t0, t1]``.  Evaluation is
+    of the augmented state ``(x, x_e, …)`` on ``[t0, t1]`` (its first ``2n``
+    components are used).  Evaluation is
     right-continuous at a segment boundary (a law switch restarts the reference
     there; the event-triggered state is continuous).
 
@@ -64,7 +90,8 @@ class DenseTrajectory:
         for i in np.unique(idx).tolist():
             sel = idx == i
             t0, t1, sol = self.segments[i]
-            out[sel] = np.asarray(sol(np.clip(t[sel], t0, t1))).reshape(2 * self.n, -1).T
+            values = np.asarray(sol(np.clip(t[sel], t0, t1)))
+            out[sel] = values.reshape(values.shape[0], -1)[: 2 * self.n].T
         return out
 
     def states(self, t: Any) -> np.ndarray:
@@ -100,6 +127,19 @@ class LegRecord:
         True when the leg ended by crossing its exit facet.
     trigger : str
         The trigger used on this leg (thresholds differ per law).
+    segment : int or None
+        For a segmented plan: the segment executed (its index in the plan).
+    cells : tuple of int
+        For a segment: the route its law certifies.
+    start_cell : int or None
+        For a segment: the cell the reference (re)started in.
+    restart_offset : float
+        For a segment: ``‖reference − x_e‖`` at the restart (0 when the reference
+        restarted at ``x_e`` itself).
+    handover : HandoverKind or None
+        For a segment: how it ended.
+    reference_cell : int or None
+        For a segment: the cell the reference was in when it ended.
     """
 
     index: int
@@ -110,6 +150,12 @@ class LegRecord:
     transition: int | None = None
     exited: bool = False
     trigger: str = ""
+    segment: int | None = None
+    cells: tuple[int, ...] = ()
+    start_cell: int | None = None
+    restart_offset: float = 0.0
+    handover: HandoverKind | None = None
+    reference_cell: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -29,8 +29,9 @@ from abstraction.dynamics.systems import Dynamics
 from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import SimulationError
 from ltlsyn.execution.delays import DelayModel
-from ltlsyn.execution.engine import Engine, Leg, SimulationOptions
+from ltlsyn.execution.engine import Engine, Leg
 from ltlsyn.execution.runs import Run
+from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.trigger_design import TriggerDesign
 from ltlsyn.execution.triggers import Trigger
 from ltlsyn.execution.tube import TubeCoordinates, coordinates_for

@@ -62,6 +62,9 @@ class EventFunction:
 
     Calling it gives one value (what solve_ivp's event location uses);
     :meth:`values` evaluates many points at once (the simulator's re-check grid).
+    With ``on_state`` it reads the simulator's whole augmented state (the reference,
+    ``x_e`` and the integrated bounds, see :mod:`ltlsyn.execution.routes`) instead
+    of ``x_e`` alone.
 
     Examples
     --------
@@ -73,6 +76,7 @@ class EventFunction:
 
     scalar: Callable[[float, np.ndarray], float]
     batch: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    on_state: bool = False
 
     def __call__(self, t: float, y: np.ndarray) -> float:
         """``g(t, y)`` for one time and state."""

@@ -8,7 +8,10 @@
   :class:`Step`), JSON in and out;
 * :func:`plan_problem` — the pipeline's planning stage for a problem
   (:class:`Planning`); :func:`find_plan` the same from an FTS, an automaton and
-  an initial cell.
+  an initial cell;
+* :func:`cut_plan` — the plan cut into route segments, each with one continuous
+  certified law over its cells (:class:`SegmentedPlan` of :class:`Segment`;
+  docs/route_laws.md).
 
 Examples
 --------
@@ -23,9 +26,11 @@ Examples
 
 from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.costs import transition_costs
+from ltlsyn.planning.cutting import cut_plan
 from ltlsyn.planning.lasso import Lasso, find_lasso
 from ltlsyn.planning.plans import Plan, Step, find_plan, plan_from_lasso
 from ltlsyn.planning.product import Product
+from ltlsyn.planning.segments import Handover, Segment, SegmentedPlan, SegmentEnd
 from ltlsyn.planning.stage import Planning, plan_problem
 from ltlsyn.planning.unrealizable import Unrealizable, UnrealizableReason
 
@@ -43,4 +48,9 @@ __all__ = [
     "find_plan",
     "Planning",
     "plan_problem",
+    "cut_plan",
+    "SegmentedPlan",
+    "Segment",
+    "SegmentEnd",
+    "Handover",
 ]

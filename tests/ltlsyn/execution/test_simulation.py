@@ -13,9 +13,9 @@ from abstraction.dynamics.systems import InputAffine, single_integrator
 from ltlsyn.exceptions import SimulationError, TriggerError, ZenoError
 from ltlsyn.execution.baseline import periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
-from ltlsyn.execution.engine import SimulationOptions
 from ltlsyn.execution.linearization import estimate_constants
 from ltlsyn.execution.lyapunov import lyapunov_constants
+from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import (
     TriggerDesign,
