@@ -21,6 +21,7 @@ Examples
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import TypeVar
 
@@ -33,12 +34,14 @@ __all__ = [
     "DelayKind",
     "SearchMode",
     "PlanCost",
+    "LawKind",
     "DYNAMICS_KINDS",
     "TRIGGER_KINDS",
     "CONSTANT_CHOICES",
     "DELAY_KINDS",
     "SEARCH_MODES",
     "PLAN_COSTS",
+    "LAW_KINDS",
     "TriggerSpec",
     "DelaySpec",
     "SimulationSpec",
@@ -106,12 +109,26 @@ class PlanCost(enum.StrEnum):
     STEPS = "steps"
 
 
+class LawKind(enum.StrEnum):
+    """Which feedback laws execute a plan.
+
+    ``ROUTE``: the plan cut into segments, one continuous route law and one
+    reference per segment (:func:`ltlsyn.planning.cut_plan`, docs/route_laws.md).
+    ``CELL``: each step by its transition's own affine law, the reference restarted
+    at every step (the FTS's laws).
+    """
+
+    ROUTE = "route"
+    CELL = "cell"
+
+
 DYNAMICS_KINDS = tuple(k.value for k in DynamicsKind)
 TRIGGER_KINDS = tuple(k.value for k in TriggerKind)
 CONSTANT_CHOICES = tuple(k.value for k in ConstantsChoice)
 DELAY_KINDS = tuple(k.value for k in DelayKind)
 SEARCH_MODES = tuple(k.value for k in SearchMode)
 PLAN_COSTS = tuple(k.value for k in PlanCost)
+LAW_KINDS = tuple(k.value for k in LawKind)
 
 
 _Kind = TypeVar("_Kind", bound=enum.StrEnum)
@@ -179,14 +196,30 @@ class AbstractionSpec:
 
 @dataclass(frozen=True, kw_only=True)
 class PlannerSpec:
-    """Lasso search options."""
+    """Lasso search options, and which laws execute the plan.
+
+    ``route_contraction`` (1/s) is the rate ``λ`` every route law must contract the
+    tube error at (its log-norm bound ``μ ≤ −λ`` on every cell; 0 lets a law be
+    neutral, and lets a segment amplify errors by at most
+    :data:`~ltlsyn.planning.segments.MAX_AMPLIFICATION`).
+    """
 
     mode: SearchMode = SearchMode.OPTIMAL
     cost: PlanCost = PlanCost.DISTANCE
+    laws: LawKind = LawKind.ROUTE
+    route_contraction: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", _member(SearchMode, self.mode, "planner.mode"))
         object.__setattr__(self, "cost", _member(PlanCost, self.cost, "planner.cost"))
+        object.__setattr__(self, "laws", _member(LawKind, self.laws, "planner.laws"))
+        c = self.route_contraction
+        if not isinstance(c, int | float) or isinstance(c, bool) or not c >= 0 or math.isinf(c):
+            raise ModelError(
+                f"planner.route_contraction = {c!r} must be a finite number ≥ 0 (1/s: the "
+                "rate at which route laws must contract errors; 0 lets them be neutral)",
+                key="planner.route_contraction",
+            )
 
 
 @dataclass(frozen=True, kw_only=True)

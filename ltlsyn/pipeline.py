@@ -4,15 +4,20 @@
 
 1. :func:`abstract` — the robust regions (contracted/expanded by the margin), the
    partition of the contracted workspace and the FTS with certified laws;
-2. :func:`automaton` — the Büchi automaton of φ^ε (Spot);
-3. :func:`plan_problem` — the product and an accepting lasso, projected on cells;
-4. :func:`execute` — the event-triggered execution of the plan (or of the given
-   global feedback) beside its continuous-feedback reference;
-5. :func:`verify` — the independent final check: the event-triggered trajectory's
-   labels on the ORIGINAL regions, every crossing located on the dense output,
-   the word checked against the ORIGINAL formula by Spot; and the tube.
+2. :func:`robust_automaton` — the Büchi automaton of φ^ε (Spot);
+3. :func:`~ltlsyn.planning.plan_problem` — the product and an accepting lasso,
+   projected on cells;
+4. :func:`route_laws` — the plan cut into segments, one certified continuous route
+   law each (``[planner] laws = "route"``, the default; docs/route_laws.md);
+5. :func:`execute` — the event-triggered execution of the segments (or of the
+   plan's per-cell laws, or of the given global feedback) beside its
+   continuous-feedback reference;
+6. :func:`~ltlsyn.verification.verify` — the independent final check: the
+   event-triggered trajectory's labels on the ORIGINAL regions, every crossing
+   located on the dense output, the word checked against the ORIGINAL formula by
+   Spot; and the tube.
 
-A problem with a given global feedback (the paper's Example 1) skips 1 and 3:
+A problem with a given global feedback (the paper's Example 1) skips 1, 3 and 4:
 its reference trajectory is checked against φ^ε on the robust regions instead
 (the feedback is verified, not synthesized).
 
@@ -23,6 +28,7 @@ plan exists on this abstraction.  It comes from the monitor, not from the plan.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from abstraction.certify.fts import FTS
+from abstraction.certify.routes import RouteOptions
 from abstraction.certify.transitions import build_fts
 from abstraction.exceptions import PartitionLimitError
 from abstraction.geometry.polytopes import Polytope
@@ -40,28 +47,29 @@ from ltlsyn.exceptions import ResourceLimitError, SimulationError
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
 from ltlsyn.execution.lyapunov import LyapunovConstants
+from ltlsyn.execution.routes import simulate_route
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import TriggerDesign
-from ltlsyn.execution.triggers import Trigger
+from ltlsyn.execution.triggers import PeriodicTrigger, Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
-from ltlsyn.logic.spot.decisions import accepts_word
 from ltlsyn.logic.spot.translation import translate
-from ltlsyn.monitor import Timeline, membership, speed_bound, timeline
-from ltlsyn.options import ConstantsChoice
+from ltlsyn.options import ConstantsChoice, LawKind, TriggerKind
+from ltlsyn.planning.cutting import cut_plan
 from ltlsyn.planning.plans import Plan
+from ltlsyn.planning.segments import SegmentedPlan
 from ltlsyn.problem import Problem
 from ltlsyn.status import Status
+from ltlsyn.verification import Verification, verify
 
 __all__ = [
     "Abstraction",
-    "Verification",
     "Solution",
     "abstract",
     "robust_automaton",
+    "route_laws",
     "execute",
-    "verify",
     "solve",
     "default_cell_size",
 ]
@@ -145,6 +153,29 @@ def robust_automaton(problem: Problem) -> BuchiAutomaton:
     return translate(problem.robust)
 
 
+def route_laws(problem: Problem, abstraction: Abstraction, plan: Plan) -> SegmentedPlan:
+    """The plan cut into segments, each with its certified route law (stage 4).
+
+    Each law must contract the tube error at ``[planner] route_contraction``
+    (``RouteOptions.expansion_cap = −route_contraction``); its halo is ε.
+
+    Examples
+    --------
+    >>> import ltlsyn
+    >>> problem = ltlsyn.load_problem("models/reach_avoid_affine.toml")
+    >>> a = ltlsyn.abstract(problem)
+    >>> plan = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem)).plan
+    >>> segments = route_laws(problem, a, plan)
+    >>> sum(len(s.cells) for s in segments.segments) >= len(segments.segments) > 0
+    True
+    """
+    ws = abstraction.workspace
+    options = RouteOptions(
+        halo_radius=float(problem.eps), expansion_cap=-float(problem.planner.route_contraction)
+    )
+    return cut_plan(plan, abstraction.partition, problem.dyn, options=options, domain=(ws.A, ws.b))
+
+
 def trigger_design(problem: Problem) -> TriggerDesign:
     """The trigger the problem asks for (``[trigger]`` of its model)."""
     spec = problem.trigger
@@ -168,6 +199,17 @@ def trigger_design(problem: Problem) -> TriggerDesign:
     )
 
 
+def _as_design(problem: Problem, trigger: Trigger) -> TriggerDesign:
+    """A periodic trigger as the design of a route run (the only fixed trigger one takes)."""
+    if not isinstance(trigger, PeriodicTrigger):
+        raise SimulationError(
+            f"execute: a route run takes a TriggerDesign (or a PeriodicTrigger), not {trigger!r}"
+        )
+    return dataclasses.replace(
+        trigger_design(problem), kind=TriggerKind.PERIODIC, period=trigger.period
+    )
+
+
 def _delays(problem: Problem) -> Any:
     d = problem.simulation.delay
     if d.kind == "constant":
@@ -187,12 +229,16 @@ def execute(
     *,
     fts: FTS | None = None,
     plan: Plan | None = None,
+    segments: SegmentedPlan | None = None,
     trigger: Trigger | TriggerDesign | None = None,
 ) -> Run:
-    """Event-triggered execution (stage 4): the plan on ``fts``, or the given feedback.
+    """Event-triggered execution (stage 5).
 
-    ``trigger`` overrides the problem's trigger design (used for the periodic
-    baseline).
+    With ``segments`` (from :func:`route_laws`): one reference and one route law per
+    segment (:func:`~ltlsyn.execution.simulate_route`).  With ``fts`` and ``plan``:
+    each step by its transition's law (:func:`~ltlsyn.execution.simulate_plan`).
+    For a problem with a given global feedback: that feedback.  ``trigger``
+    overrides the problem's trigger design (used for the periodic baseline).
     """
     design = trigger if trigger is not None else trigger_design(problem)
     if problem.feedback is not None:
@@ -208,10 +254,23 @@ def execute(
             delays=_delays(problem),
             options=_options(problem),
         )
+    if segments is not None:
+        if not isinstance(design, TriggerDesign):
+            design = _as_design(problem, design)
+        return simulate_route(
+            problem.dyn,
+            segments,
+            problem.x0,
+            trigger=design,
+            eps=float(problem.eps),
+            laps=problem.simulation.laps,
+            delays=_delays(problem),
+            options=_options(problem),
+        )
     if fts is None or plan is None:
         raise SimulationError(
-            "execute: a problem without a given feedback needs fts= and plan= "
-            "(from abstract() and plan_problem())"
+            "execute: a problem without a given feedback needs segments= (from route_laws()) "
+            "or fts= and plan= (from abstract() and plan_problem())"
         )
     return simulate_plan(
         problem.dyn,
@@ -226,106 +285,6 @@ def execute(
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class Verification:
-    """The independent final check of a run.
-
-    Attributes
-    ----------
-    satisfied : bool
-        The monitored word of the event-triggered trajectory, on the original
-        regions, satisfies the original formula (Spot's word acceptance).
-    tube_held : bool
-        ``sup ‖x − x_e‖ ≤ ε`` in the tube coordinates.
-    prefix, cycle : list of frozenset
-        The monitored lasso word (cycle: the last lap, or the final label repeated).
-    periodic_part : str
-        How the cycle was chosen.
-    timeline : Timeline
-        Labels over time with their crossing instants.
-    reference_robust : bool or None
-        For a given global feedback: its reference trajectory satisfies φ^ε on the
-        robust regions (the feedback is verified).
-    """
-
-    satisfied: bool
-    tube_held: bool
-    prefix: list[frozenset[str]]
-    cycle: list[frozenset[str]]
-    periodic_part: str
-    timeline: Timeline
-    reference_robust: bool | None = None
-
-    @property
-    def ok(self) -> bool:
-        """Formula satisfied, tube held, and (for a given feedback) the reference robust."""
-        return self.satisfied and self.tube_held and self.reference_robust is not False
-
-
-def _dense(run: Run, which: str) -> Callable[[np.ndarray], np.ndarray]:
-    """Evaluate the run's ``"states"`` or ``"reference"`` at any times (dense output)."""
-    if run.dense is None:
-        raise SimulationError("verify: the run carries no dense output to monitor")
-    return getattr(run.dense, which)
-
-
-def _monitor(
-    positions: Callable[[np.ndarray], np.ndarray], regions: dict[str, Any], t0: float, t1: float
-) -> Timeline:
-    grid = np.linspace(t0, t1, max(200, int(50 * (t1 - t0)) + 1))
-    speed = speed_bound(positions, np.linspace(t0, t1, 20 * grid.size))
-    mems = [membership(name, region) for name, region in sorted(regions.items())]
-    return timeline(positions, mems, grid, speed=speed)
-
-
-def verify(problem: Problem, run: Run, *, lap_start: float | None = None) -> Verification:
-    """Monitor a run on the original regions and check the original formula (stage 5).
-
-    Parameters
-    ----------
-    problem : Problem
-    run : Run
-    lap_start : float, optional
-        Start time of the last lap of the plan's cycle: the word from there on is
-        the periodic part of the monitored lasso.  Without it (a trajectory that
-        settles) the final label is repeated.
-    """
-    t0, t1 = float(run.times[0]), float(run.times[-1])
-    states = _dense(run, "states")
-
-    def positions(t: np.ndarray) -> np.ndarray:
-        return problem.position(states(t))
-
-    atoms = {name: problem.regions[name] for name in problem.formula.atoms}
-    tl = _monitor(positions, atoms, t0, t1)
-    if lap_start is not None and t0 < lap_start < t1:
-        prefix, cycle = tl.word(t0, lap_start), tl.word(lap_start, t1)
-        how = "the last simulated lap of the plan's cycle, repeated"
-    else:
-        prefix, cycle = tl.word(), [tl.interval_labels[-1]]
-        how = "the final label, repeated (the trajectory settles)"
-    satisfied = accepts_word(problem.formula.text, prefix, cycle)
-    reference_robust = None
-    if problem.feedback is not None:
-        reference = _dense(run, "reference")
-
-        def ref_positions(t: np.ndarray) -> np.ndarray:
-            return problem.position(reference(t))
-
-        rtl = _monitor(ref_positions, problem.robust_regions(), t0, t1)
-        reference_robust = accepts_word(problem.robust.text, rtl.word(), [rtl.interval_labels[-1]])
-    tube_held = bool(run.tube_error <= problem.eps * (1 + 1e-9))
-    return Verification(
-        satisfied=bool(satisfied),
-        tube_held=tube_held,
-        prefix=prefix,
-        cycle=cycle,
-        periodic_part=how,
-        timeline=tl,
-        reference_robust=reference_robust,
-    )
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
 class Solution:
     """Everything :func:`solve` produced, stage by stage.
 
@@ -336,8 +295,10 @@ class Solution:
     abstraction : Abstraction or None
         None for a given global feedback.
     aut : BuchiAutomaton
-    planning : object or None
+    planning : Planning or None
         The product and the plan (or why there is none).
+    segments : SegmentedPlan or None
+        The plan's route segments and their laws (``[planner] laws = "route"``).
     run : Run or None
     verification : Verification or None
     baseline : PeriodicBaseline or None
@@ -351,6 +312,7 @@ class Solution:
     aut: BuchiAutomaton
     abstraction: Abstraction | None = None
     planning: Any = None
+    segments: SegmentedPlan | None = None
     run: Run | None = None
     verification: Verification | None = None
     baseline: PeriodicBaseline | None = None
@@ -397,7 +359,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         return out
 
     aut = stage("automaton", lambda: robust_automaton(problem))
-    abstraction = planning = None
+    abstraction = planning = segments = None
     lap_start = None
     if problem.feedback is None:
         from ltlsyn.planning.stage import plan_problem
@@ -414,19 +376,24 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
                 planning=planning,
                 timings=timings,
             )
-        run = stage("simulation", lambda: execute(problem, fts=abstraction.fts, plan=planning.plan))
-        lap_start = _last_lap_start(run, planning.plan, problem.simulation.laps)
+        plan = planning.plan
+        if problem.planner.laws is LawKind.ROUTE:
+            segments = stage("laws", lambda: route_laws(problem, abstraction, plan))
+
+        def rerun(trig: Any = None) -> Run:
+            return execute(problem, fts=abstraction.fts, plan=plan, segments=segments, trigger=trig)
+
+        run = stage("simulation", rerun)
+        lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
     else:
-        run = stage("simulation", lambda: execute(problem))
+
+        def rerun(trig: Any = None) -> Run:
+            return execute(problem, trigger=trig)
+
+        run = stage("simulation", rerun)
     verification = stage("monitoring", lambda: verify(problem, run, lap_start=lap_start))
     base = None
     if baseline and run.n_events > 0:
-        fts = abstraction.fts if abstraction else None
-        plan = planning.plan if planning else None
-
-        def rerun(trig: Any) -> Run:
-            return execute(problem, fts=fts, plan=plan, trigger=trig)
-
         base = stage("periodic_baseline", lambda: periodic_baseline(run, rerun))
     timings["total"] = time.perf_counter() - start
     status = Status.SATISFIED if verification.ok else Status.VIOLATED
@@ -436,6 +403,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         aut=aut,
         abstraction=abstraction,
         planning=planning,
+        segments=segments,
         run=run,
         verification=verification,
         baseline=base,
@@ -443,10 +411,17 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
     )
 
 
-def _last_lap_start(run: Run, plan: Plan, laps: int) -> float | None:
+def _last_lap_start(
+    run: Run, plan: Plan, segments: SegmentedPlan | None, laps: int
+) -> float | None:
     """Start time of the last lap: the leg that begins the last copy of the cycle."""
     if laps < 1 or not plan.cycle:
         return None
-    index = len(plan.prefix) + (laps - 1) * len(plan.cycle)
+    if segments is not None:
+        if not segments.cycle:
+            return None
+        index = len(segments.prefix) + (laps - 1) * len(segments.cycle)
+    else:
+        index = len(plan.prefix) + (laps - 1) * len(plan.cycle)
     legs = run.legs
     return float(legs[index].start) if index < len(legs) else None

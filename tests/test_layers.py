@@ -45,6 +45,13 @@ ALLOWED = {
     ),
     "ltlsyn.execution": ("abstraction", "ltlsyn.exceptions", "ltlsyn.options", "ltlsyn.planning"),
     "ltlsyn.monitor": ("ltlsyn.exceptions",),
+    "ltlsyn.verification": (
+        "ltlsyn.exceptions",
+        "ltlsyn.logic",
+        "ltlsyn.problem",
+        "ltlsyn.execution",
+        "ltlsyn.monitor",
+    ),
     "ltlsyn.pipeline": (
         "abstraction",
         "ltlsyn.exceptions",
@@ -55,6 +62,7 @@ ALLOWED = {
         "ltlsyn.planning",
         "ltlsyn.execution",
         "ltlsyn.monitor",
+        "ltlsyn.verification",
     ),
     "ltlsyn.io": (
         "abstraction",
@@ -66,6 +74,7 @@ ALLOWED = {
         "ltlsyn.planning",
         "ltlsyn.execution",
         "ltlsyn.monitor",
+        "ltlsyn.verification",
         "ltlsyn.pipeline",
     ),
     "ltlsyn.cli": ("abstraction", "ltlsyn"),

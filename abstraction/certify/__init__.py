@@ -29,7 +29,12 @@ from abstraction.certify.conditions import (
     vertex_conditions,
 )
 from abstraction.certify.fts import FTS, fts_to_dot
-from abstraction.certify.routes import RouteCertificate, certify_route, halo_cells
+from abstraction.certify.routes import (
+    RouteCertificate,
+    RouteOptions,
+    certify_route,
+    halo_cells,
+)
 from abstraction.certify.transitions import (
     CertifiedTransitions,
     build_fts,
@@ -53,5 +58,6 @@ __all__ = [
     "solve_small_lps",
     "certify_route",
     "RouteCertificate",
+    "RouteOptions",
     "halo_cells",
 ]

@@ -14,14 +14,14 @@ import numpy as np
 
 from abstraction.certify.conditions import InputSet, SimplexGeometry, input_set, simplex_geometry
 from abstraction.certify.vertex_lp import solve_small_lps
-from abstraction.dynamics.systems import Affine, Unicycle
+from abstraction.dynamics.systems import Affine, Dynamics, Unicycle
 from abstraction.exceptions import DimensionError, DynamicsError, LawError
 from abstraction.partition.simplicial import Partition
 
 __all__ = ["RouteGrowth", "flow_dynamics"]
 
 
-def flow_dynamics(dyn: Affine | Unicycle, *, polygon_sides: int = 16) -> Affine:
+def flow_dynamics(dyn: Dynamics, *, polygon_sides: int = 16) -> Affine:
     """The affine dynamics the route's cells are certified for (a unicycle's look-ahead point)."""
     if isinstance(dyn, Unicycle):
         return dyn.point_dynamics(sides=polygon_sides)
@@ -85,7 +85,7 @@ class RouteGrowth:
     def __init__(
         self,
         partition: Partition,
-        dyn: Affine | Unicycle,
+        dyn: Dynamics,
         *,
         margin: float = 1e-3,
         input_reserve: float = 0.1,
@@ -149,7 +149,7 @@ class RouteGrowth:
         added = []
         for i, a, r in _flow_rows(self.geometry, self.dyn, cell, exit_facet, self.margin):
             v = int(simplex[i])
-            self._rows.setdefault(v, []).append((a, r - self.margin))
+            self._rows.setdefault(v, []).append((a, r))
             added.append(v)
         if self._feasible(added):
             self._cells.append(cell)

@@ -41,7 +41,6 @@ and Lipschitz on the whole mesh, and by projection beyond it.
 
 from __future__ import annotations
 
-import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -60,12 +59,15 @@ from abstraction.certify.conditions import (
 )
 from abstraction.certify.route_growth import RouteGrowth, flow_dynamics
 from abstraction.certify.route_lp import RouteLP
+from abstraction.certify.route_norms import cell_log_norms, local_max
 from abstraction.dynamics.piecewise import PiecewiseAffineLaw
-from abstraction.dynamics.systems import Affine, Unicycle
+from abstraction.dynamics.systems import Dynamics
 from abstraction.exceptions import LawError
+from abstraction.geometry.polytopes import simplex_distance
 from abstraction.partition.simplicial import Partition
 
 __all__ = [
+    "RouteOptions",
     "RouteCertificate",
     "RouteGrowth",
     "certify_route",
@@ -74,27 +76,121 @@ __all__ = [
 ]
 
 
+@dataclass(frozen=True, kw_only=True)
+class RouteOptions:
+    """How :func:`certify_route` chooses a route law.
+
+    Parameters
+    ----------
+    halo_radius : float
+        How far around the route the event-triggered state may be (ε): the halo.
+    margin : float
+        The inward slack ``σ`` and the smallest exit speed.
+    exit_fraction : float
+        The second LP keeps ``s_i ≥ exit_fraction · τ* h_i``, in ``(0, 1]``.
+    input_reserve : float
+        The input polytope is shrunk by this fraction toward its centre, in ``[0, 1)``.
+    polygon_sides : int
+        Sides of the polygon inside a unicycle's speed disc.
+    expansion_cap : float
+        The second LP penalizes each route and halo cell's Gershgorin bound of
+        ``λ_max((J + Jᵀ)/2)`` above this (the law's local rate of expansion, which
+        amplifies the tube error); ``−λ`` asks the law to contract at rate ``λ``.
+    smoothness_weight, expansion_weight, time_weight : float
+        The second LP's objective: ``smoothness_weight · Λ`` (the edge Lipschitz
+        bound) ``+ expansion_weight · Σ (excess over the cap)`` ``+ time_weight ·
+        Σ h_i/s_i`` (the route's time, by tangents).
+
+    Examples
+    --------
+    >>> RouteOptions(halo_radius=0.1).exit_fraction
+    0.5
+    >>> RouteOptions(halo_radius=0.1, exit_fraction=2)
+    Traceback (most recent call last):
+    ...
+    abstraction.exceptions.LawError: RouteOptions: exit_fraction = 2 must be in (0, 1]
+    """
+
+    halo_radius: float
+    margin: float = 1e-3
+    exit_fraction: float = 0.5
+    input_reserve: float = 0.1
+    polygon_sides: int = 16
+    expansion_cap: float = 0.0
+    smoothness_weight: float = 0.1
+    expansion_weight: float = 1000.0
+    time_weight: float = 0.0
+
+    def __post_init__(self) -> None:
+        def number(name: str) -> float:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise LawError(f"RouteOptions: {name} = {value!r} must be a number")
+            if not np.isfinite(value):
+                raise LawError(f"RouteOptions: {name} = {value!r} must be finite")
+            return float(value)
+
+        for name in ("halo_radius", "margin", "smoothness_weight", "expansion_weight"):
+            if not number(name) >= 0:
+                raise LawError(f"RouteOptions: {name} = {getattr(self, name)!r} must be ≥ 0")
+        if not 0 < number("exit_fraction") <= 1:
+            raise LawError(
+                f"RouteOptions: exit_fraction = {self.exit_fraction!r} must be in (0, 1]"
+            )
+        if not 0 <= number("input_reserve") < 1:
+            raise LawError(
+                f"RouteOptions: input_reserve = {self.input_reserve!r} must be in [0, 1)"
+            )
+        if not number("time_weight") >= 0:
+            raise LawError(f"RouteOptions: time_weight = {self.time_weight!r} must be ≥ 0")
+        number("expansion_cap")
+        if not isinstance(self.polygon_sides, int) or self.polygon_sides < 3:
+            raise LawError(f"RouteOptions: polygon_sides = {self.polygon_sides!r} must be ≥ 3")
+
+    @property
+    def weights(self) -> tuple[float, float, float]:
+        """``(smoothness, expansion, time)`` weights of the second LP."""
+        return (self.smoothness_weight, self.expansion_weight, self.time_weight)
+
+
 def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
     """Cells not in ``cells`` that may meet the ``radius``-neighbourhood of their union.
 
-    A superset: every cell whose centroid is within ``radius`` + the largest
-    diameter of a route cell + its own diameter of some route vertex.
+    A superset, tight up to the cells' size: a cell ``c`` with centroid ``m_c`` and
+    circumradius about it ``ρ_c = max_v ‖v − m_c‖`` is kept when ``dist(m_c, R) ≤
+    radius + ρ_c`` (``R`` the union of the route's cells), which every cell that
+    meets the neighbourhood satisfies (``dist(c, R) ≥ dist(m_c, R) − ρ_c``).
+    Candidates come from a cheaper superset (the centroid within ``radius + ρ_c +``
+    the largest route cell diameter of a route vertex).
+
+    Examples
+    --------
+    >>> from abstraction.geometry import box
+    >>> from abstraction.partition import build_partition
+    >>> part = build_partition(box([[0, 4], [0, 1]]), {}, max_cell_size=1.0)
+    >>> near = halo_cells(part, [0], 0.0)
+    >>> bool(set(near.tolist()) >= {int(c) for c in part.neighbours[0] if c >= 0})
+    True
     """
     cells = np.asarray(cells, dtype=np.int64)
     pts = partition.points
     simp = partition.simplices
     corners = pts[simp]
-    diam = np.zeros(len(simp))
-    k = simp.shape[1]
-    for i in range(k):
-        for j in range(i + 1, k):
-            diam = np.maximum(diam, np.linalg.norm(corners[:, i] - corners[:, j], axis=1))
+    centres = corners.mean(axis=1)
+    rho = np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
+    route_diam = 2.0 * float(rho[cells].max())
     route_vertices = np.unique(simp[cells])
     tree = cKDTree(pts[route_vertices])
-    dist, _ = tree.query(partition.centres)
-    reach = radius + diam[cells].max() + diam
-    near = np.flatnonzero(dist <= reach)
-    return np.setdiff1d(near, cells)
+    dist, _ = tree.query(centres)
+    candidates = np.setdiff1d(np.flatnonzero(dist <= radius + route_diam + rho), cells)
+    route_tree = cKDTree(centres[cells])
+    keep = []
+    for c in candidates.tolist():
+        reach = radius + float(rho[c])
+        near = route_tree.query_ball_point(centres[c], reach + float(rho[cells].max()))
+        if any(simplex_distance(corners[cells[i]], centres[c]) <= reach for i in near):
+            keep.append(c)
+    return np.asarray(keep, dtype=np.int64)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -177,19 +273,13 @@ class RouteCertificate:
 
 def certify_route(
     partition: Partition,
-    dyn: Affine | Unicycle,
+    dyn: Dynamics,
     cells: Any,
     exits: Any,
     *,
-    halo_radius: float,
-    margin: float = 1e-3,
-    exit_fraction: float = 0.5,
-    input_reserve: float = 0.1,
-    polygon_sides: int = 16,
+    options: RouteOptions,
     domain: tuple[np.ndarray, np.ndarray] | None = None,
     feeders: Sequence[tuple[int, int]] = (),
-    expansion_cap: float = 0.0,
-    weights: tuple[float, float, float] = (0.1, 1000.0, 0.0),
 ) -> RouteCertificate:
     """The smoothest route law along ``cells`` (see the module docstring).
 
@@ -201,14 +291,8 @@ def certify_route(
     cells, exits : sequence of int
         Distinct cells and their exit facets (local index; ``-1`` for a last cell
         the route stays in).  Each exit must lead to the next cell.
-    halo_radius : float
-        How far around the route the event-triggered state may be (ε).
-    margin : float
-        The inward slack ``σ`` and the smallest exit speed.
-    exit_fraction : float
-        The second LP keeps ``s_i ≥ exit_fraction · τ* h_i``.
-    input_reserve, polygon_sides
-        As for :func:`~abstraction.certify.build_fts`.
+    options : RouteOptions
+        The halo radius, margins and the second LP's objective.
     domain : (A, b), optional
         The polytope the partition covers (the law's domain; default the partition's
         bounding box).
@@ -216,10 +300,6 @@ def certify_route(
         Cells off the route whose law must take them onto it: each leaves through
         its facet into a route cell (the same conditions as a route cell's).  A
         reference started in one joins the route there.
-    expansion_cap : float
-        The second LP penalizes each route and halo cell's Gershgorin bound of
-        ``λ_max((J + Jᵀ)/2)`` above this (the law's local rate of expansion, which
-        amplifies the tube error).
 
     Raises
     ------
@@ -235,12 +315,14 @@ def certify_route(
     >>> part = build_partition(box([[0, 3], [0, 1]]), {}, max_cell_size=1.0)
     >>> route = [1, 2, 7]  # three cells in a row along the strip, staying in the last
     >>> exits = [list(part.neighbours[a]).index(b) for a, b in zip(route, route[1:])] + [-1]
-    >>> cert = certify_route(part, single_integrator(2, 1.0), route, exits, halo_radius=0.1)
+    >>> options = RouteOptions(halo_radius=0.1)
+    >>> cert = certify_route(part, single_integrator(2, 1.0), route, exits, options=options)
     >>> bool(cert.conditions.certified(1e-3).all()), cert.time_bound < 10
     (True, True)
     """
     start = time.perf_counter()
-    flow = flow_dynamics(dyn, polygon_sides=polygon_sides)
+    halo_radius, margin = options.halo_radius, options.margin
+    flow = flow_dynamics(dyn, polygon_sides=options.polygon_sides)
     cells = [int(c) for c in cells]
     exits = [int(j) for j in exits]
     if len(cells) != len(exits) or not cells:
@@ -254,8 +336,6 @@ def certify_route(
                 f"certify_route: facet {exits[i]} of cell {cells[i]} does not lead to the "
                 f"next cell {cells[i + 1]}"
             )
-    if not 0 < exit_fraction <= 1:
-        raise LawError(f"certify_route: exit_fraction = {exit_fraction} must be in (0, 1]")
     feeder_cells = [int(c) for c, _ in feeders]
     feeder_exits = [int(j) for _, j in feeders]
     entry = []
@@ -266,7 +346,7 @@ def certify_route(
         entry.append(cells.index(target))
     certified = cells + feeder_cells
     certified_exits = exits + feeder_exits
-    inputs = input_set(flow.input_bounds, input_reserve, "certify_route")
+    inputs = input_set(flow.input_bounds, options.input_reserve, "certify_route")
     geometry = simplex_geometry(partition)
     simp = partition.simplices
     halo = halo_cells(partition, certified, halo_radius)
@@ -276,7 +356,9 @@ def certify_route(
         partition, flow, geometry, inputs, verts, certified, certified_exits, region, margin
     )
     tau = lp.best_exit_rate()
-    solution = lp.smoothest(exit_fraction * tau, expansion_cap=expansion_cap, weights=weights)
+    solution = lp.smoothest(
+        options.exit_fraction * tau, expansion_cap=options.expansion_cap, weights=options.weights
+    )
     U_region = solution
     U = _extend(partition, verts, U_region, inputs)
     if domain is None:
@@ -303,8 +385,8 @@ def certify_route(
     speeds = np.where(facets >= 0, conditions.outward, np.inf)
     h = np.where(facets >= 0, geometry.heights[route, np.maximum(facets, 0)], 0.0)
     time_bounds = np.where(facets >= 0, h / speeds, np.inf)
-    cell_mu = _cell_log_norms(partition, flow, law, region)
-    local_mu = _local_max(partition, region, cell_mu, halo_radius)
+    cell_mu = cell_log_norms(partition, flow, law, region)
+    local_mu = local_max(partition, region, cell_mu, halo_radius)
     K = len(cells)
     return RouteCertificate(
         cells=tuple(cells),
@@ -369,51 +451,3 @@ def _input_box(inputs: InputSet) -> tuple[np.ndarray, np.ndarray]:
             )
             out[a] = sign * -res.fun
     return lo, hi
-
-
-def _cell_log_norms(
-    partition: Partition, flow: Affine, law: PiecewiseAffineLaw, cells: np.ndarray
-) -> np.ndarray:
-    """``λ_max((J + Jᵀ)/2)`` of ``J = A + B K_c`` per cell, and of the extension beyond the domain.
-
-    Just outside a boundary facet (outward normal ``ν``) the law is ``u(Π(y))``,
-    whose Jacobian is ``A + B K_c P`` with ``P = I − ννᵀ`` the derivative of the
-    projection; beyond a corner of several boundary facets ``P`` projects onto their
-    common direction space (``P = 0`` at a vertex).  A boundary cell's bound is the
-    largest over its own piece and these.
-    """
-    BK = np.einsum("nm,cmk->cnk", flow.B, law.K[cells])
-    J = flow.A[None] + BK
-    mu = np.linalg.eigvalsh(0.5 * (J + np.transpose(J, (0, 2, 1))))[:, -1]
-    normals = partition.facet_planes().normals
-    n = partition.n
-    for i in np.flatnonzero((partition.neighbours[cells] < 0).any(axis=1)):
-        nus = normals[cells[i]][partition.neighbours[cells[i]] < 0]
-        projectors = [np.zeros((n, n))]
-        for r in range(1, len(nus) + 1):
-            for combo in itertools.combinations(range(len(nus)), r):
-                basis = nus[list(combo)].T  # the face's normals; P projects onto their complement
-                q, _ = np.linalg.qr(basis)
-                projectors.append(np.eye(n) - q @ q.T)
-        for P in projectors:
-            Jp = flow.A + BK[i] @ P
-            mu[i] = max(mu[i], float(np.linalg.eigvalsh(0.5 * (Jp + Jp.T))[-1]))
-    return mu
-
-
-def _local_max(
-    partition: Partition, cells: np.ndarray, values: np.ndarray, radius: float
-) -> np.ndarray:
-    """Per cell, the largest value over the cells (among ``cells``) within ``radius`` of it."""
-    corners = partition.points[partition.simplices[cells]]
-    centre = corners.mean(axis=1)
-    reach = np.linalg.norm(corners - centre[:, None], axis=2).max(axis=1)
-    tree = cKDTree(centre)
-    out = np.empty(len(cells))
-    for i in range(len(cells)):
-        near = tree.query_ball_point(centre[i], radius + reach[i] + reach.max())
-        near = [
-            j for j in near if np.linalg.norm(centre[j] - centre[i]) <= radius + reach[i] + reach[j]
-        ]
-        out[i] = values[near].max()
-    return out

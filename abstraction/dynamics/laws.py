@@ -30,6 +30,7 @@ Kinds:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
@@ -354,6 +355,11 @@ class UnicycleLaw:
 
     def __call__(self, x: Any) -> np.ndarray:
         """``(v, ω)`` for a state ``(x, y, θ)`` (3,) or a batch (N, 3)."""
+        if isinstance(x, np.ndarray) and x.shape == (3,) and np.isfinite(x).all():
+            c, s = math.cos(x[2]), math.sin(x[2])  # one state: the simulator's hot path
+            l = self.lookahead  # noqa: E741
+            w = self.point_law(np.array([x[0] + l * c, x[1] + l * s]))
+            return np.array([c * w[0] + s * w[1], (-s * w[0] + c * w[1]) / l])
         xs = checked_states(x, 3, "UnicycleLaw")
         cos, sin, _, w = self._point_and_velocity(xs)
         v = cos * w[..., 0] + sin * w[..., 1]

@@ -132,6 +132,8 @@ class PiecewiseAffineLaw:
     k: np.ndarray = field(init=False, repr=False)
     lipschitz: tuple[float, ...] = field(init=False)
     _last: list[int] = field(init=False, repr=False)
+    _bary: np.ndarray = field(init=False, repr=False)
+    _domain_reach: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.mesh.points, dtype=float)
@@ -154,6 +156,9 @@ class PiecewiseAffineLaw:
         object.__setattr__(self, "k", k)
         object.__setattr__(self, "lipschitz", tuple(np.linalg.norm(K, axis=2).max(axis=0).tolist()))
         object.__setattr__(self, "_last", [0])
+        # λ(y) = T_c @ (y, 1): the inverse of [V_cᵀ; 1ᵀ], one small product per test
+        object.__setattr__(self, "_bary", np.linalg.inv(np.transpose(system, (0, 2, 1))))
+        object.__setattr__(self, "_domain_reach", b + 1e-9 * (1 + np.abs(b)))
 
     @property
     def n(self) -> int:
@@ -168,23 +173,24 @@ class PiecewiseAffineLaw:
     def inside(self, x: Any) -> bool:
         """Whether ``x`` lies in the domain the mesh covers (up to 1e-9 relative)."""
         y = np.asarray(x, dtype=float)
-        return bool((self.domain_A @ y <= self.domain_b + 1e-9 * (1 + np.abs(self.domain_b))).all())
+        return bool((self.domain_A @ y <= self._domain_reach).all())
 
     def _walk(self, y: np.ndarray) -> int:
         """The cell containing ``y`` (inside the domain), walking from the last one found."""
-        mesh = self.mesh
+        neighbours = self.mesh.neighbours
+        y1 = np.append(y, 1.0)
         cell = self._last[0]
         for _ in range(_WALK_STEPS):
-            lam = mesh.barycentric(cell, y)
-            worst = int(np.argmin(lam))
+            lam = self._bary[cell] @ y1
+            worst = int(lam.argmin())
             if lam[worst] >= -1e-12:
                 self._last[0] = cell
                 return cell
-            nxt = int(mesh.neighbours[cell, worst])
+            nxt = int(neighbours[cell, worst])
             if nxt < 0:
                 break
             cell = nxt
-        lam = mesh.barycentric(np.arange(len(self.K)), np.broadcast_to(y, (len(self.K), y.size)))
+        lam = self._bary @ y1
         cell = int(np.argmax(lam.min(axis=1)))  # the containing cell, or the nearest one
         self._last[0] = cell
         return cell
@@ -203,6 +209,9 @@ class PiecewiseAffineLaw:
 
     def __call__(self, x: Any) -> np.ndarray:
         """The input at a state ``(n,)`` or at each state of a batch ``(N, n)``."""
+        if isinstance(x, np.ndarray) and x.shape == (self.n,) and x.dtype == float:
+            if np.isfinite(x).all():  # one state: the simulator's hot path
+                return self._one(x)
         xs = checked_states(x, self.n, self.name)
         if xs.ndim == 1:
             return self._one(xs)

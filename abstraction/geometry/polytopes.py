@@ -390,6 +390,11 @@ def simplex_distance(vertices: Any, x: Any) -> float:
     y = np.asarray(x, dtype=float)
     if len(V) == 1:
         return float(np.linalg.norm(y - V[0]))
+    if len(V) == 2:  # a segment: clamp the projection
+        d, r = V[1] - V[0], y - V[0]
+        dd = float(d @ d)
+        t = min(max(float(r @ d) / dd, 0.0), 1.0) if dd > 0 else 0.0
+        return float(np.linalg.norm(r - t * d))
     E = (V[1:] - V[0]).T  # (n, k)
     coef, *_ = np.linalg.lstsq(E, y - V[0], rcond=None)
     lam = np.r_[1.0 - coef.sum(), coef]

@@ -50,28 +50,31 @@ def periodic_baseline(
     run: Run,
     rerun: Callable[[Any], Run],
     *,
-    rel_tol: float = 1e-3,
-    max_evaluations: int = 60,
+    rel_tol: float = 0.02,
+    max_evaluations: int = 24,
 ) -> PeriodicBaseline:
-    """The largest sampling period with the same tube error as ``run``, by bisection.
+    """The largest sampling period with the same tube error as ``run``.
 
     ``rerun(trigger)`` must simulate the same problem with the given trigger (a
     :class:`~ltlsyn.execution.PeriodicTrigger` with ``eps = run.eps`` is passed); a
     rerun that stops with a :class:`~ltlsyn.exceptions.SimulationError` (a plan step
     that never reaches its exit facet under too slow sampling) counts as failing.
-    The bracket starts at ``[p_lo, p_hi]`` with ``p_hi`` the run's duration and
-    ``p_lo`` its :attr:`Run.min_interval` (the smallest triggered inter-event time; a
-    switch may follow a sample arbitrarily soon), halved until its periodic run keeps the
-    tube; the bisection is geometric and stops when ``p_hi/p_lo − 1 < rel_tol``.
-    The tube error of periodic sampling need not be monotone in the period, so the
-    result is the boundary between a passing and a failing period found by
-    bisection — the largest passing period on that path, not necessarily the
-    global one.
+
+    The search starts at the run's mean inter-sample time ``p₀ = duration / samples``
+    and steps by factors of 2 until a passing period ``p_lo`` (tube error ≤ the
+    run's) and a failing one ``p_hi`` bracket the answer.  It then narrows the
+    bracket by regula falsi on ``log e(p)`` against ``log p`` (the tube error of
+    periodic sampling grows about like a power of the period), falling back to the
+    geometric midpoint when a step would not shrink the bracket by a quarter or a
+    run fails, until ``p_hi / p_lo − 1 < rel_tol`` (the count is then within about
+    ``rel_tol`` of the boundary's).  The tube error need not be monotone in the
+    period, so the result is the boundary between a passing and a failing period on
+    that path, not necessarily the largest passing period.
 
     Raises
     ------
     SimulationError
-        When no period down to ``p_lo / 2**20`` keeps the tube.
+        When no period down to ``p₀ / 2**20`` keeps the tube.
 
     Examples
     --------
@@ -88,43 +91,61 @@ def periodic_baseline(
         raise TriggerError("periodic_baseline: rel_tol must be > 0")
     target = run.tube_error
     evaluations = 0
+    duration = max(run.duration, 1e-12)
 
-    def attempt(period: float) -> Run | None:
+    def attempt(period: float) -> tuple[Run | None, float]:
         nonlocal evaluations
         evaluations += 1
         try:
-            return rerun(PeriodicTrigger(period=period, eps=run.eps))
+            trial = rerun(PeriodicTrigger(period=period, eps=run.eps))
         except SimulationError:
-            return None
+            return None, math.inf
+        return trial, trial.tube_error
 
-    def keeps(trial: Run | None) -> bool:
-        return trial is not None and trial.tube_error <= target
-
-    hi = max(run.duration, 1e-12)
-    lo = run.min_interval if 0.0 < run.min_interval < math.inf else hi / (run.n_events + 1)
-    lo = min(lo, hi)
-    good = attempt(lo)
-    halvings = 0
-    while not keeps(good):
-        lo *= 0.5
-        halvings += 1
-        if halvings > 20:
-            raise SimulationError(
-                f"periodic_baseline: no period down to {lo:.3g} keeps the tube error ≤ {target:.4g}"
-            )
-        good = attempt(lo)
-    top = attempt(hi)
-    if keeps(top):
-        lo, good = hi, top
-    else:
-        while hi / lo - 1.0 > rel_tol and evaluations < max_evaluations:
-            mid = math.sqrt(lo * hi)
-            trial = attempt(mid)
-            if keeps(trial):
-                lo, good = mid, trial
+    p0 = min(duration / max(run.n_samples, 1), duration)
+    trial, err = attempt(p0)
+    lo = hi = p0
+    good, e_lo, e_hi = None, math.nan, math.nan
+    if err <= target:
+        good, e_lo = trial, err
+        hi = math.inf
+        while hi == math.inf and lo < duration:
+            cand = min(2.0 * lo, duration)
+            trial, err = attempt(cand)
+            if err <= target:
+                lo, good, e_lo = cand, trial, err
             else:
-                hi = mid
-    assert good is not None  # keeps(good) holds here
+                hi, e_hi = cand, err
+    else:
+        e_hi = err
+        halvings = 0
+        while good is None:
+            lo *= 0.5
+            halvings += 1
+            if halvings > 20:
+                raise SimulationError(
+                    f"periodic_baseline: no period down to {lo:.3g} keeps the tube error "
+                    f"≤ {target:.4g}"
+                )
+            trial, err = attempt(lo)
+            if err <= target:
+                good, e_lo = trial, err
+            else:
+                hi, e_hi = lo, err
+    while hi < math.inf and hi / lo - 1.0 > rel_tol and evaluations < max_evaluations:
+        mid = math.sqrt(lo * hi)
+        if 0 < e_lo < target < e_hi < math.inf:
+            slope = (math.log(e_hi) - math.log(e_lo)) / (math.log(hi) - math.log(lo))
+            guess = math.exp(math.log(lo) + (math.log(target) - math.log(e_lo)) / slope)
+            width = math.log(hi / lo)
+            if math.log(guess / lo) > 0.25 * width and math.log(hi / guess) > 0.25 * width:
+                mid = guess
+        trial, err = attempt(mid)
+        if err <= target:
+            lo, good, e_lo = mid, trial, err
+        else:
+            hi, e_hi = mid, err
+    assert good is not None  # a passing period was found above
     ratio = run.n_events / good.n_events if good.n_events else math.inf
     return PeriodicBaseline(
         period=lo,

@@ -68,6 +68,7 @@ class _Active:
     point_law: PiecewiseAffineLaw
     local: dict[int, float]
     start_index: int
+    start_cell: int
     handover: Handover
     bounds: SegmentBounds
 
@@ -138,6 +139,7 @@ class RouteEngine(Engine):
             point_law=cert.law,
             local=local,
             start_index=k,
+            start_cell=start_cell,
             handover=plan.handover(index),
             bounds=bounds,
         )
@@ -196,7 +198,8 @@ class RouteEngine(Engine):
                 part.barycentric(entry, np.broadcast_to(p, (len(entry), p.size))).min(1).max()
             )
 
-        checks.append(_Check("entry", +1, inside, _batch(inside)))
+        if len(entry):
+            checks.append(_Check("entry", +1, inside, _batch(inside)))
         facet = part.facet_vertices(last, j)
 
         def crossed(s: float, z: np.ndarray) -> float:
@@ -285,7 +288,7 @@ class RouteEngine(Engine):
                     trigger=self.active_trigger.describe(),
                     segment=index,
                     cells=active.segment.route,
-                    start_cell=active.segment.route[active.start_index],
+                    start_cell=active.start_cell,
                     restart_offset=active.bounds.restart_offset,
                     handover=HandoverKind.END if last else HandoverKind(kind),
                     reference_cell=ref_cell,
@@ -344,7 +347,6 @@ def _nearest_in_simplex(V: np.ndarray, y: np.ndarray) -> np.ndarray:
 def simulate_route(
     dyn: Dynamics,
     plan: SegmentedPlan,
-    partition: Any,
     x: Any,
     *,
     trigger: TriggerDesign,
@@ -361,9 +363,7 @@ def simulate_route(
     ----------
     dyn : dynamics object
     plan : SegmentedPlan
-        From :func:`~ltlsyn.planning.segments.cut_plan`.
-    partition : Partition
-        The partition of the plan's cells.
+        From :func:`~ltlsyn.planning.cut_plan`.
     x : array_like
         Initial state; its tube point must lie in the plan's first cell.
     trigger : TriggerDesign
@@ -385,6 +385,7 @@ def simulate_route(
     if x0.size != dyn.n or not np.isfinite(x0).all():
         raise SimulationError(f"simulate_route: x must be {dyn.n} finite numbers")
     coords = coordinates if coordinates is not None else coordinates_for(dyn)
+    partition = plan.partition
     first = plan.segments[0].cells[0]
     lam = partition.barycentric(first, coords.map(x0))
     if lam.min() < -1e-9:

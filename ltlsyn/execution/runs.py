@@ -132,7 +132,7 @@ class LegRecord:
     cells : tuple of int
         For a segment: the route its law certifies.
     start_cell : int or None
-        For a segment: the cell the reference (re)started in.
+        For a segment: the cell the reference (re)started in (a route cell or a feeder).
     restart_offset : float
         For a segment: ``‖reference − x_e‖`` at the restart (0 when the reference
         restarted at ``x_e`` itself).

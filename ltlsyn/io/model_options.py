@@ -20,6 +20,7 @@ from ltlsyn.io import schema as S
 from ltlsyn.options import (
     CONSTANT_CHOICES,
     DELAY_KINDS,
+    LAW_KINDS,
     PLAN_COSTS,
     SEARCH_MODES,
     TRIGGER_KINDS,
@@ -27,6 +28,7 @@ from ltlsyn.options import (
     ConstantsChoice,
     DelayKind,
     DelaySpec,
+    LawKind,
     LimitsSpec,
     PlanCost,
     PlannerSpec,
@@ -113,10 +115,14 @@ def option_sections(data: Mapping[str, Any], where: S.Where) -> dict[str, Any]:
     if "planner" in data:
         w = where / "planner"
         p = S.table(data["planner"], w)
-        S.check_keys(p, w, optional=["mode", "cost"])
+        S.check_keys(p, w, optional=["mode", "cost", "laws", "route_contraction"])
         out["planner"] = PlannerSpec(
             mode=SearchMode(S.choice(p.get("mode", "optimal"), w / "mode", SEARCH_MODES)),
             cost=PlanCost(S.choice(p.get("cost", "distance"), w / "cost", PLAN_COSTS)),
+            laws=LawKind(S.choice(p.get("laws", "route"), w / "laws", LAW_KINDS)),
+            route_contraction=S.number(
+                p.get("route_contraction", 0.0), w / "route_contraction", nonnegative=True
+            ),
         )
     if "limits" in data:
         w = where / "limits"

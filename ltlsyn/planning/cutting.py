@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from abstraction.certify.route_growth import RouteGrowth
-from abstraction.certify.routes import RouteCertificate, certify_route
-from abstraction.dynamics.systems import Affine, Unicycle
+from abstraction.certify.routes import RouteCertificate, RouteOptions, certify_route
+from abstraction.dynamics.systems import Dynamics
 from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import PlanError
 from ltlsyn.planning.plans import Plan, Step
@@ -49,13 +49,14 @@ class _Cutter:
     def __init__(
         self,
         partition: Partition,
-        dyn: Affine | Unicycle,
+        dyn: Dynamics,
         growth: RouteGrowth,
-        options: dict[str, Any],
+        options: RouteOptions,
+        domain: tuple[np.ndarray, np.ndarray] | None,
         max_overlap: int,
     ) -> None:
         self.partition, self.dyn, self.growth = partition, dyn, growth
-        self.options, self.max_overlap = options, max_overlap
+        self.options, self.domain, self.max_overlap = options, domain, max_overlap
 
     def exit_of(self, step: Step) -> int:
         """The step's exit facet (local index in its cell; ``-1`` for a stay)."""
@@ -113,11 +114,17 @@ class _Cutter:
     def certify(self, route: list[int], exits: list[int], entry_count: int) -> RouteCertificate:
         """The route's law, with feeders if they keep it non-expansive."""
         feeders = _feeders(self.partition, self.growth, route, exits, entry_count)
-        cap = self.options["expansion_cap"]
+        cap = self.options.expansion_cap
 
         def law(feeders: list[tuple[int, int]]) -> RouteCertificate:
             return certify_route(
-                self.partition, self.dyn, route, exits, feeders=feeders, **self.options
+                self.partition,
+                self.dyn,
+                route,
+                exits,
+                options=self.options,
+                domain=self.domain,
+                feeders=feeders,
             )
 
         cert = law(feeders)
@@ -199,16 +206,11 @@ class _Cutter:
 def cut_plan(
     plan: Plan,
     partition: Partition,
-    dyn: Affine | Unicycle,
+    dyn: Dynamics,
     *,
-    halo_radius: float,
+    options: RouteOptions,
     domain: tuple[np.ndarray, np.ndarray] | None = None,
     max_overlap: int = 3,
-    margin: float = 1e-3,
-    exit_fraction: float = 0.5,
-    input_reserve: float = 0.1,
-    expansion_cap: float = 0.0,
-    weights: tuple[float, float, float] = (0.1, 1000.0, 0.0),
 ) -> SegmentedPlan:
     """Cut ``plan`` into segments and certify a route law for each.
 
@@ -219,41 +221,31 @@ def cut_plan(
         The partition of the plan's FTS.
     dyn : Affine or Unicycle
         The dynamics (a unicycle's routes are for its look-ahead point).
-    halo_radius : float
-        ε: how far around its route the event-triggered state may be.
+    options : RouteOptions
+        How each segment's law is chosen (its ``halo_radius`` is ε: how far around
+        its route the event-triggered state may be).
     domain : (A, b), optional
         The polytope the partition covers (the laws' domain).
     max_overlap : int
         At most this many cells are shared by consecutive segments' laws.
-    margin, exit_fraction, input_reserve, expansion_cap, weights
-        As for :func:`~abstraction.certify.routes.certify_route`.  A segment whose
-        law expands around one of its cells beyond ``expansion_cap`` ends before
-        that cell.
 
     Examples
     --------
     >>> import ltlsyn
+    >>> from abstraction.certify import RouteOptions
     >>> problem = ltlsyn.load_problem("models/reach_avoid_affine.toml")
     >>> a = ltlsyn.abstract(problem)
     >>> plan = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem)).plan
-    >>> cut = cut_plan(plan, a.partition, problem.dyn, halo_radius=problem.eps)
+    >>> options = RouteOptions(halo_radius=problem.eps)
+    >>> cut = cut_plan(plan, a.partition, problem.dyn, options=options)
     >>> [s.cells[0] for s in cut.segments][0] == plan.start_cell
     True
     >>> all(cut.handover(i).target in cut.next_segment(i).cells for i in range(len(cut.segments)))
     True
     """
     start = time.perf_counter()
-    growth = RouteGrowth(partition, dyn, margin=margin, input_reserve=input_reserve)
-    options = {
-        "halo_radius": halo_radius,
-        "margin": margin,
-        "exit_fraction": exit_fraction,
-        "input_reserve": input_reserve,
-        "domain": domain,
-        "expansion_cap": expansion_cap,
-        "weights": weights,
-    }
-    cutter = _Cutter(partition, dyn, growth, options, max_overlap)
+    growth = RouteGrowth(partition, dyn, margin=options.margin, input_reserve=options.input_reserve)
+    cutter = _Cutter(partition, dyn, growth, options, domain, max_overlap)
 
     def head(cut: list[dict[str, Any]]) -> list[Step]:
         """The cycle's first segment's steps but its last: where a part's end hands over."""
@@ -279,9 +271,10 @@ def cut_plan(
         )
     return SegmentedPlan(
         plan=plan,
+        partition=partition,
         prefix=tuple(segments[: len(prefix)]),
         cycle=tuple(segments[len(prefix) :]),
-        halo_radius=float(halo_radius),
+        halo_radius=float(options.halo_radius),
         seconds=time.perf_counter() - start,
     )
 

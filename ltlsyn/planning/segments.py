@@ -21,7 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from abstraction.certify.routes import RouteCertificate
+from abstraction.certify.routes import RouteCertificate, halo_cells
+from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import PlanError
 from ltlsyn.planning.plans import Plan, Step
 
@@ -137,6 +138,8 @@ class Handover:
         Cells of the next segment (its first route cells, the shared ones among
         them, and its feeders) where the hand-over happens when the event-triggered
         state enters one: the next law takes over and the reference restarts there.
+        Only cells where that restart keeps the planned word (up to stuttering)
+        are entry cells (:meth:`SegmentedPlan.handover`).
     target : int
         The next segment's route cell after the shared ones, which this law's route
         leads into; the hand-over happens at the latest when the reference may have
@@ -159,6 +162,8 @@ class SegmentedPlan:
     Attributes
     ----------
     plan : Plan
+    partition : Partition
+        The partition of the plan's cells (the laws' mesh).
     prefix, cycle : tuple of Segment
     halo_radius : float
     seconds : float
@@ -166,6 +171,7 @@ class SegmentedPlan:
     """
 
     plan: Plan
+    partition: Partition
     prefix: tuple[Segment, ...]
     cycle: tuple[Segment, ...]
     halo_radius: float
@@ -208,8 +214,43 @@ class SegmentedPlan:
         else:
             shared = ()
         target = nxt.cells[len(shared)]
-        entry = nxt.route[: min(len(nxt.route), len(shared) + ENTRY_CELLS)] + feeders
+        candidates = nxt.route[: min(len(nxt.route), len(shared) + ENTRY_CELLS)] + feeders
+        entry = self._word_safe(seg, nxt, len(shared), candidates)
         return Handover(shared=tuple(shared), entry=entry, target=target, after_stay=False)
+
+    def _word_safe(
+        self, seg: Segment, nxt: Segment, shared: int, candidates: tuple[int, ...]
+    ) -> tuple[int, ...]:
+        """The candidates where restarting the reference keeps the planned word.
+
+        The old reference is on ``seg``'s route, within ε of the event-triggered
+        state; the new one starts in the candidate.  Along the merged planned path
+        (``seg.route`` then ``nxt.route`` past the shared cells), a jump forward
+        from position ``i`` to ``j`` may cross at most one label change, a jump back
+        none: then the references' word is the planned word up to stuttering, and
+        φ^ε (no ``X``) cannot tell them apart (docs/route_laws.md, "Hand-over").
+        """
+        labels, nb = self.partition.labels, self.partition.neighbours
+        path = list(seg.route) + list(nxt.route[shared:])
+        offset = len(seg.route) - shared  # position of nxt.route[0] in the path
+        new_at = {c: offset + k for k, c in enumerate(nxt.route)}
+        for cell, facet in nxt.certificate.feeders:  # a feeder counts as its route cell
+            new_at[cell] = new_at[int(nb[cell, facet])]
+        old_at = {c: k for k, c in enumerate(seg.route)}
+        for cell, facet in seg.certificate.feeders:
+            old_at[cell] = old_at.get(int(nb[cell, facet]), 0)
+        steps = [labels[a] != labels[b] for a, b in zip(path, path[1:], strict=False)]
+        changes = np.r_[0, np.cumsum(steps)].astype(int)
+        safe = []
+        for cell in candidates:
+            j = new_at[cell]
+            near = set(halo_cells(self.partition, [cell], self.halo_radius).tolist()) | {cell}
+            if all(
+                abs(changes[j] - changes[old_at[r]]) <= (1 if j >= old_at[r] else 0)
+                for r in near & old_at.keys()
+            ):
+                safe.append(cell)
+        return tuple(safe)
 
     def splits(self) -> list[dict[str, Any]]:
         """Where a segment ended because the next cell's conditions were infeasible."""
