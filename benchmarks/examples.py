@@ -1,13 +1,17 @@
-"""Every shipped model with every trigger: the README's results table and figures.
+"""Every shipped model with its triggers: the README's results table and figures.
 
-    python -m benchmarks.examples            # all models, all triggers
-    python -m benchmarks.examples --quick    # the δ-trigger only
+    python -m benchmarks.examples            # all models, all their triggers
+    python -m benchmarks.examples --quick    # each model's own trigger only
 
-For each model of ``models/`` and each trigger (δ-trigger of eq. (E:event), the
-state-difference trigger of Proposition "sufficiency", the linear κ-bound), it
-solves the problem (:func:`ltlsyn.pipeline.solve`), records events, the tube
-error, the periodic sampling that keeps the same tube error, the monitor's
-verdict and the seconds per stage, and writes
+For a model with a synthesized plan it runs, on route laws (docs/route_laws.md),
+the dynamic δ-trigger (the shipped default), the paper's δ-trigger of eq.
+(E:event) with the segment's constants, and the oracle (the comparison, no
+guarantee), and, for comparison with the earlier design, the δ-trigger on per-cell
+laws (``[planner] laws = "cell"``).  For the paper's Example 1 (a given feedback):
+the δ-trigger, the state-difference trigger of Proposition "sufficiency" and the
+linear κ-bound.  Each solve (:func:`ltlsyn.pipeline.solve`) records samples, the
+tube error, the periodic sampling that keeps the same tube error (in the same
+process), the monitor's verdict and the seconds per stage, and it writes
 
 - ``benchmarks/results/examples.json`` (one row per model and trigger),
 - ``docs/figures/<model>_{workspace,events,errors}.png`` for the paper's examples
@@ -31,19 +35,34 @@ from ltlsyn.pipeline import solve
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = sorted((ROOT / "models").glob("*.toml"))
-TRIGGERS = ("delta", "state_difference", "kappa")
+FEEDBACK_RUNS = (("—", "delta"), ("—", "state_difference"), ("—", "kappa"))
+PLAN_RUNS = (("route", "dynamic_delta"), ("route", "delta"), ("route", "oracle"), ("cell", "delta"))
 FIGURE_MODELS = ("paper_example1", "paper_example2")
 
 
-def run_one(path: Path, trigger: str) -> tuple[dict, object]:
+def runs_of(path: Path, quick: bool) -> tuple[tuple[str, str], ...]:
+    """The (laws, trigger) pairs run for a model; its own trigger first."""
+    problem = problem_from_model(load_model(path))
+    runs = FEEDBACK_RUNS if problem.feedback is not None else PLAN_RUNS
+    own = ("—" if problem.feedback is not None else "route", problem.trigger.kind.value)
+    rest = tuple(r for r in runs if r != own)
+    return (own,) if quick else (own, *rest)
+
+
+def run_one(path: Path, laws: str, trigger: str) -> tuple[dict, object]:
     problem = problem_from_model(load_model(path))
     problem = replace(problem, trigger=replace(problem.trigger, kind=trigger))
+    if laws != "—":
+        problem = replace(problem, planner=replace(problem.planner, laws=laws))
     sol = solve(problem)
     run, base, ver = sol.run, sol.baseline, sol.verification
     row = {
         "model": path.stem,
+        "laws": laws,
         "trigger": trigger,
         "status": sol.status,
+        "segments": len(sol.segments.segments) if sol.segments else None,
+        "samples": run.n_samples if run else None,
         "cells": sol.abstraction.fts.n_cells if sol.abstraction else None,
         "plan_steps": (len(sol.planning.plan.prefix) + len(sol.planning.plan.cycle))
         if sol.planning and sol.planning.plan
@@ -52,6 +71,7 @@ def run_one(path: Path, trigger: str) -> tuple[dict, object]:
         "trigger_events": run.sample_kinds.count("trigger") if run else None,
         "switch_events": run.sample_kinds.count("switch") if run else None,
         "periodic_events": base.events if base else None,
+        "events_over_periodic": base.ratio if base else None,
         "tube_error": run.tube_error if run else None,
         "tube_radius": problem.eps,
         "min_inter_event": run.min_interval if run else None,
@@ -67,20 +87,22 @@ def _cell(x: object, fmt: str = "{}") -> str:
 
 def table(rows: list[dict]) -> str:
     head = (
-        "| model | trigger | status | cells | events (triggered + law switches) "
-        "| periodic, same tube | tube error / ε | abstraction s | planning s | simulation s |\n"
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
+        "| model | laws | trigger | status | cells | segments "
+        "| events (triggered + law switches) | periodic, same tube | events / periodic "
+        "| tube error / ε | laws s | simulation s | baseline s |\n"
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     )
     lines = []
     for r in rows:
         s = r["seconds"]
         lines.append(
-            f"| {r['model']} | {r['trigger']} | {r['status']} | {_cell(r['cells'])} "
+            f"| {r['model']} | {r['laws']} | {r['trigger']} | {r['status']} | {_cell(r['cells'])} "
+            f"| {_cell(r['segments'])} "
             f"| {_cell(r['events'])} ({_cell(r['trigger_events'])} + {_cell(r['switch_events'])}) "
-            f"| {_cell(r['periodic_events'])} "
+            f"| {_cell(r['periodic_events'])} | {_cell(r['events_over_periodic'], '{:.2f}')} "
             f"| {r['tube_error']:.3g} / {r['tube_radius']:g} "
-            f"| {_cell(s.get('abstraction'), '{:.2f}')} | {_cell(s.get('planning'), '{:.2f}')} "
-            f"| {_cell(s.get('simulation'), '{:.2f}')} |"
+            f"| {_cell(s.get('laws'), '{:.2f}')} | {_cell(s.get('simulation'), '{:.2f}')} "
+            f"| {_cell(s.get('periodic_baseline'), '{:.2f}')} |"
         )
     return head + "\n".join(lines) + "\n"
 
@@ -96,22 +118,22 @@ def update_readme(text: str) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="the δ-trigger only")
+    parser.add_argument("--quick", action="store_true", help="each model's own trigger only")
     parser.add_argument("--no-readme", action="store_true", help="do not rewrite README.md")
     args = parser.parse_args()
-    triggers = ("delta",) if args.quick else TRIGGERS
     figures = OutputDir(ROOT / "docs" / "figures", force=True)
     rows = []
     for path in MODELS:
-        for trigger in triggers:
-            row, sol = run_one(path, trigger)
+        for number, (laws, trigger) in enumerate(runs_of(path, args.quick)):
+            row, sol = run_one(path, laws, trigger)
             rows.append(row)
             print(
-                f"{row['model']:24s} {trigger:17s} {row['status']:12s} events {row['events']!s:>5} "
-                f"periodic {row['periodic_events']!s:>6} tube {row['tube_error']:.4f}",
+                f"{row['model']:22s} {laws:6s} {trigger:17s} {row['status']:12s} "
+                f"events {row['events']!s:>5} periodic {row['periodic_events']!s:>6} "
+                f"tube {row['tube_error']:.4f}",
                 flush=True,
             )
-            if trigger == "delta" and path.stem in FIGURE_MODELS and sol.run is not None:
+            if number == 0 and path.stem in FIGURE_MODELS and sol.run is not None:
                 for kind, fig in (
                     ("workspace", plot_workspace(sol.problem, sol.run)),
                     ("events", plot_events(sol.run)),

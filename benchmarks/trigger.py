@@ -19,9 +19,14 @@ Models.
 * ``example2``: the paper's Example 2 as ``models/paper_example2.toml`` poses it
   (unicycle, ``F r2 & (!r2 U r1) & G !r3``, ε = 0.25, look-ahead 0.2): the pipeline's
   abstraction (``ltlsyn.pipeline.abstract``), automaton and plan
-  (``ltlsyn.planning.plan_problem``), executed for the model's laps.  Constants
-  ``"auto"``: the certified exit laws have K = 0, so the finite-horizon gain per
-  step is what applies.
+  (``ltlsyn.planning.plan_problem``), executed for the model's laps on per-cell laws
+  (``[planner] laws = "cell"``, the earlier design).  Constants ``"auto"``: the
+  certified exit laws have K = 0, so the finite-horizon gain per step is what
+  applies.
+* ``example2_routes``: the same plan on route laws (``ltlsyn.pipeline.route_laws``,
+  docs/route_laws.md): the dynamic δ-trigger (the model's default), the paper's
+  δ-trigger with each segment's constants, and the oracle (the comparison; no
+  guarantee).  The seconds of the laws stage are in ``example2_routes``.
 
 Profile.  One extra run per model with the dynamics, the laws and the trigger's
 event functions wrapped in timers, and ``solve_ivp`` timed, splits the run time
@@ -37,7 +42,7 @@ import json
 import platform
 import statistics
 import time
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -146,6 +151,35 @@ def example2():
             "plan_steps": len(plan.unroll(laps)),
             "laps": laps,
             "plan_source": f"ltlsyn planner ({planning.mode} lasso on the product)",
+        },
+    }
+
+
+def example2_routes():
+    problem = problem_from_model(load_model(ROOT / "models" / "paper_example2.toml"))
+    abstraction = pipeline.abstract(problem)
+    planning = plan_problem(problem, abstraction.fts, pipeline.robust_automaton(problem))
+    if planning.plan is None:
+        raise SystemExit(f"example2 is unrealizable here: {planning.unrealizable}")
+    start = time.process_time()
+    segments = pipeline.route_laws(problem, abstraction, planning.plan)
+    laws_seconds = time.process_time() - start
+    base = pipeline.trigger_design(problem)
+    triggers = {
+        (kind, "segment"): replace(base, kind=kind) for kind in ("dynamic_delta", "delta", "oracle")
+    }
+
+    def run_with(trigger):
+        return pipeline.execute(problem, segments=segments, trigger=trigger)
+
+    return {
+        "eps": float(problem.eps),
+        "triggers": triggers,
+        "run": run_with,
+        "meta": {
+            "segments": len(segments.segments),
+            "splits": len(segments.splits()),
+            "laws_seconds": laws_seconds,
         },
     }
 
@@ -324,19 +358,21 @@ def main(argv: list[str] | None = None) -> None:
     models = {"example1": example1()}
     if not args.quick:
         models["example2"] = example2()
+        models["example2_routes"] = example2_routes()
     rows, profiles = [], {}
     for name, model in models.items():
         rows += bench(name, model, repeats)
-        profiles[name] = profile(model, ("delta", "unit" if name == "example1" else "auto"))
+        if name in ("example1", "example2"):
+            profiles[name] = profile(model, ("delta", "unit" if name == "example1" else "auto"))
     header = (
-        f"{'model':9} {'trigger':17} {'const':8} {'events':>6} {'tube':>8} {'eps':>5} "
+        f"{'model':15} {'trigger':17} {'const':8} {'events':>6} {'tube':>8} {'eps':>5} "
         f"{'min gap':>8} {'sec':>7} {'ev/s':>7} {'periodic':>8} {'ev ratio':>8} {'t ratio':>7}"
     )
     print(header)
     print("-" * len(header))
     for r in rows:
         print(
-            f"{r['model']:9} {r['trigger']:17} {r['constants']:8} {r['events']:6d} "
+            f"{r['model']:15} {r['trigger']:17} {r['constants']:8} {r['events']:6d} "
             f"{r['tube_error']:8.4f} {r['eps']:5.2f} {r['min_interval']:8.4f} "
             f"{r['seconds']:7.3f} {r['events_per_second']:7.0f} {r['periodic_events']:8d} "
             f"{r['events_ratio_vs_periodic']:8.3f} {r['seconds_ratio_vs_periodic']:7.2f}"
@@ -359,6 +395,7 @@ def main(argv: list[str] | None = None) -> None:
         "rows": rows,
         "profiles": profiles,
         "example2": models.get("example2", {}).get("meta"),
+        "example2_routes": models.get("example2_routes", {}).get("meta"),
         "repeats": repeats,
         "python": platform.python_version(),
         "numpy": np.__version__,

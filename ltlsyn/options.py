@@ -42,6 +42,7 @@ __all__ = [
     "SEARCH_MODES",
     "PLAN_COSTS",
     "LAW_KINDS",
+    "ROUTE_TRIGGERS",
     "TriggerSpec",
     "DelaySpec",
     "SimulationSpec",
@@ -129,6 +130,8 @@ DELAY_KINDS = tuple(k.value for k in DelayKind)
 SEARCH_MODES = tuple(k.value for k in SearchMode)
 PLAN_COSTS = tuple(k.value for k in PlanCost)
 LAW_KINDS = tuple(k.value for k in LawKind)
+#: The trigger kinds that exist only for route segments (their bounds come from the law).
+ROUTE_TRIGGERS = frozenset({TriggerKind.DYNAMIC_DELTA, TriggerKind.ORACLE})
 
 
 _Kind = TypeVar("_Kind", bound=enum.StrEnum)
@@ -207,7 +210,7 @@ class PlannerSpec:
     mode: SearchMode = SearchMode.OPTIMAL
     cost: PlanCost = PlanCost.DISTANCE
     laws: LawKind = LawKind.ROUTE
-    route_contraction: float = 0.0
+    route_contraction: float = 0.1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", _member(SearchMode, self.mode, "planner.mode"))

@@ -35,7 +35,9 @@ from ltlsyn.logic.formula import Formula
 from ltlsyn.logic.robust import AtomKind, RobustFormula, robustify
 from ltlsyn.logic.spot.parsing import initially_false_atoms
 from ltlsyn.options import (
+    ROUTE_TRIGGERS,
     AbstractionSpec,
+    LawKind,
     LimitsSpec,
     PlannerSpec,
     SimulationSpec,
@@ -127,6 +129,15 @@ class Problem:
         except AtomNameCollisionError as exc:
             raise self.error("regions", str(exc)) from None
         object.__setattr__(self, "robust", robust)
+        kind = self.trigger.kind
+        on_routes = self.feedback is None and self.planner.laws is LawKind.ROUTE
+        if kind in ROUTE_TRIGGERS and not on_routes:
+            raise self.error(
+                "trigger.kind",
+                f"{kind.value!r} runs on route segments (a synthesized plan with "
+                "[planner] laws = \"route\"); with a given feedback or per-cell laws use "
+                "'delta', 'state_difference', 'kappa' or 'periodic'",
+            )
 
     def error(self, key: str, message: str) -> ModelError:
         """A :class:`ModelError` about ``key`` of this problem's model."""

@@ -24,13 +24,20 @@ from abstraction.partition.simplicial import Partition
 __all__ = ["RouteLP"]
 
 
-def _lp(c: np.ndarray, A: sp.csr_matrix, b: np.ndarray, bounds: list[Any], what: str) -> Any:
+def _lp(
+    c: np.ndarray,
+    A: sp.csr_matrix,
+    b: np.ndarray,
+    bounds: list[Any],
+    what: str,
+    method: str = "highs",
+) -> Any:
     res = linprog(
         c,
         A_ub=A,
         b_ub=b,
         bounds=bounds,
-        method="highs",
+        method=method,
         options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
     )
     if res.status != 0:
@@ -115,13 +122,18 @@ class RouteLP:
 
     @staticmethod
     def _solve(
-        c: np.ndarray, rows: list[Any], rhs: list[float], bounds: list[Any], what: str
+        c: np.ndarray,
+        rows: list[Any],
+        rhs: list[float],
+        bounds: list[Any],
+        what: str,
+        method: str = "highs",
     ) -> Any:
         r = np.concatenate([np.full(len(cols), k) for k, (cols, _) in enumerate(rows)])
         cc = np.concatenate([np.asarray(cols) for cols, _ in rows])
         vv = np.concatenate([np.asarray(vals, dtype=float) for _, vals in rows])
         A = sp.csr_matrix((vv, (r, cc)), shape=(len(rows), len(c)))
-        return _lp(c, A, np.asarray(rhs), bounds, what)
+        return _lp(c, A, np.asarray(rhs), bounds, what, method)
 
     def best_exit_rate(self) -> float:
         """``τ* = max min_i s_i / h_i`` (0 for a route that only stays)."""
@@ -133,7 +145,7 @@ class RouteLP:
         return float(self._solve(c, rows, rhs, self._bounds(0), "exit-rate").x[self.i_scalar])
 
     def smoothest(
-        self, rate: float, *, expansion_cap: float, weights: tuple[float, float, float]
+        self, rate: float, *, expansion_cap: float, weights: tuple[float, float, float, float]
     ) -> np.ndarray:
         """Vertex inputs of the second LP, shape (vertices, m)."""
         part, flow, m = self.partition, self.flow, self.m
@@ -145,7 +157,8 @@ class RouteLP:
         i_p = i_g + C
         i_b = i_p + C
         i_t = i_b + C * len(pairs)  # per route cell: t ≥ h/s (tangents)
-        n_var = i_t + len(self.cells)
+        i_k = i_t + len(self.cells)  # per route cell: k ≥ |K_c[a, j]| (its largest gain)
+        n_var = i_k + len(self.cells)
         pts, simp = part.points, part.simplices
         edges = set()
         for cell in self.region:
@@ -200,6 +213,13 @@ class RouteLP:
                     rhs.append(-sign * (k1 + k2))
             rows.append(([i_g + ci, i_p + ci], [1.0, -1.0]))  # p ≥ g − cap
             rhs.append(expansion_cap)
+            if ci < len(self.cells) and weights[3] > 0:  # ±K_c[a, j] ≤ k_c
+                for a in range(m):
+                    cols = [us[ell][a] for ell in range(len(Minv))]
+                    for j in range(n):
+                        for sign in (1.0, -1.0):
+                            rows.append((cols + [i_k + ci], [*(sign * Minv[j]), -1.0]))
+                            rhs.append(0.0)
         for pos, j in enumerate(self.exits):
             if j < 0 or rate <= 0:
                 continue
@@ -212,12 +232,15 @@ class RouteLP:
         c[self.i_scalar] = weights[0]
         c[i_p : i_p + C] = weights[1]
         c[i_t : i_t + len(self.cells)] = weights[2]
+        c[i_k : i_k + len(self.cells)] = weights[3] / max(len(self.cells), 1)
         if rate > 0:  # a small reward for speed breaks ties among equally good laws
             reward = 1e-3 / rate / max(len(self.cells), 1)
             for pos, j in enumerate(self.exits):
                 if j >= 0:
                     c[self.i_s + pos] = -reward / self.geometry.heights[self.cells[pos], j]
         bounds = self._bounds(0)[:i_g] + [(None, None)] * C + [(0.0, None)] * C
-        bounds += [(0.0, None)] * (C * len(pairs)) + [(0.0, None)] * len(self.cells)
-        sol = self._solve(c, rows, rhs, bounds, "smoothness")
+        bounds += [(0.0, None)] * (C * len(pairs)) + [(0.0, None)] * (2 * len(self.cells))
+        # the interior-point method (with crossover) is several times faster than the
+        # simplex on this LP in 3-D and no slower in 2-D (measured on the shipped models)
+        sol = self._solve(c, rows, rhs, bounds, "smoothness", method="highs-ipm")
         return np.asarray(sol.x[: self.n_u]).reshape(len(self.verts), m)

@@ -73,11 +73,11 @@ def local_max(
     centre = corners.mean(axis=1)
     reach = np.linalg.norm(corners - centre[:, None], axis=2).max(axis=1)
     tree = cKDTree(centre)
-    out = np.empty(len(cells))
-    for i in range(len(cells)):
-        near = tree.query_ball_point(centre[i], radius + reach[i] + reach.max())
-        near = [
-            j for j in near if np.linalg.norm(centre[j] - centre[i]) <= radius + reach[i] + reach[j]
-        ]
-        out[i] = values[near].max()
+    close = tree.sparse_distance_matrix(
+        tree, radius + 2.0 * float(reach.max()), output_type="coo_matrix"
+    )
+    i, j, d = close.row, close.col, close.data
+    within = d <= radius + reach[i] + reach[j]
+    out = np.asarray(values, dtype=float).copy()  # every cell is within reach of itself
+    np.maximum.at(out, i[within], np.asarray(values, dtype=float)[j[within]])
     return out

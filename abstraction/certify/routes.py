@@ -96,10 +96,12 @@ class RouteOptions:
         The second LP penalizes each route and halo cell's Gershgorin bound of
         ``λ_max((J + Jᵀ)/2)`` above this (the law's local rate of expansion, which
         amplifies the tube error); ``−λ`` asks the law to contract at rate ``λ``.
-    smoothness_weight, expansion_weight, time_weight : float
+    smoothness_weight, expansion_weight, time_weight, gradient_weight : float
         The second LP's objective: ``smoothness_weight · Λ`` (the edge Lipschitz
         bound) ``+ expansion_weight · Σ (excess over the cap)`` ``+ time_weight ·
-        Σ h_i/s_i`` (the route's time, by tangents).
+        Σ h_i/s_i`` (the route's time, by tangents) ``+ gradient_weight ·`` the mean
+        over the route's cells of their largest gain ``max |K_c[a, j]|`` (how fast a
+        held input goes stale along the route).
 
     Examples
     --------
@@ -120,6 +122,7 @@ class RouteOptions:
     smoothness_weight: float = 0.1
     expansion_weight: float = 1000.0
     time_weight: float = 0.0
+    gradient_weight: float = 1.0
 
     def __post_init__(self) -> None:
         def number(name: str) -> float:
@@ -141,16 +144,22 @@ class RouteOptions:
             raise LawError(
                 f"RouteOptions: input_reserve = {self.input_reserve!r} must be in [0, 1)"
             )
-        if not number("time_weight") >= 0:
-            raise LawError(f"RouteOptions: time_weight = {self.time_weight!r} must be ≥ 0")
+        for name in ("time_weight", "gradient_weight"):
+            if not number(name) >= 0:
+                raise LawError(f"RouteOptions: {name} = {getattr(self, name)!r} must be ≥ 0")
         number("expansion_cap")
         if not isinstance(self.polygon_sides, int) or self.polygon_sides < 3:
             raise LawError(f"RouteOptions: polygon_sides = {self.polygon_sides!r} must be ≥ 3")
 
     @property
-    def weights(self) -> tuple[float, float, float]:
-        """``(smoothness, expansion, time)`` weights of the second LP."""
-        return (self.smoothness_weight, self.expansion_weight, self.time_weight)
+    def weights(self) -> tuple[float, float, float, float]:
+        """``(smoothness, expansion, time, gradient)`` weights of the second LP."""
+        return (
+            self.smoothness_weight,
+            self.expansion_weight,
+            self.time_weight,
+            self.gradient_weight,
+        )
 
 
 def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
@@ -178,17 +187,23 @@ def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
     corners = pts[simp]
     centres = corners.mean(axis=1)
     rho = np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
-    route_diam = 2.0 * float(rho[cells].max())
-    route_vertices = np.unique(simp[cells])
-    tree = cKDTree(pts[route_vertices])
-    dist, _ = tree.query(centres)
-    candidates = np.setdiff1d(np.flatnonzero(dist <= radius + route_diam + rho), cells)
-    route_tree = cKDTree(centres[cells])
+    others = np.setdiff1d(np.arange(len(simp)), cells)
+    reach = radius + rho[others]  # keep c when dist(m_c, R) ≤ reach_c
+    tree = cKDTree(centres[cells])
+    pairs = tree.query_ball_point(centres[others], reach + float(rho[cells].max()))
     keep = []
-    for c in candidates.tolist():
-        reach = radius + float(rho[c])
-        near = route_tree.query_ball_point(centres[c], reach + float(rho[cells].max()))
-        if any(simplex_distance(corners[cells[i]], centres[c]) <= reach for i in near):
+    for i, near in enumerate(pairs):
+        if not near:
+            continue
+        c, m = int(others[i]), centres[others[i]]
+        route = cells[near]
+        lower = np.linalg.norm(centres[route] - m, axis=1) - rho[route]  # ≤ dist(m, r)
+        upper = np.linalg.norm(corners[route] - m, axis=2).min(axis=1)  # ≥ dist(m, r)
+        if (upper <= reach[i]).any():
+            keep.append(c)
+            continue
+        unsure = route[lower <= reach[i]]
+        if any(simplex_distance(corners[r], m) <= reach[i] for r in unsure):
             keep.append(c)
     return np.asarray(keep, dtype=np.int64)
 

@@ -177,11 +177,23 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
             f"  plan            {len(plan['prefix'])} prefix steps, {len(plan['cycle'])} cycle "
             f"steps, cost {plan['cost']:.3g}"
         )
+    laws = data.get("laws")
+    if laws:
+        ends = [s["end"] for s in laws["segments"]]
+        say(
+            f"  route laws      {len(ends)} segments ({ends.count('infeasible')} split where one "
+            f"law could not go on), {len(laws['executed'])} executed ({laws['seconds']:.2f} s)"
+        )
     sim = data["simulation"]
     periodic = ""
     if sim["periodic_equivalent_events"] is not None:
         periodic = f" (periodic sampling needs {sim['periodic_equivalent_events']} for that tube)"
     say(f"  events          {sim['events']}{periodic}")
+    if sim.get("more_than_periodic"):
+        say(
+            "  NOTE            the trigger sent MORE samples than periodic sampling with the "
+            "same tube would"
+        )
     say(
         f"  tube error      {sim['tube_error']:.4g} ≤ ε = {sim['tube_radius']:g}: "
         f"{'held' if sim['tube_held'] else 'BROKEN'} ({sim['tube_coordinates']})"

@@ -376,6 +376,12 @@ class TriggerDesign:
         if self.kind is TriggerKind.PERIODIC:
             assert self.period is not None  # checked at construction
             return PeriodicTrigger(period=float(self.period), eps=self.eps)
+        if self.kind in (TriggerKind.DYNAMIC_DELTA, TriggerKind.ORACLE):
+            raise TriggerError(
+                f"TriggerDesign: {self.kind.value!r} runs on route segments "
+                "(ltlsyn.execution.simulate_route); for one law use 'delta', "
+                "'state_difference', 'kappa' or 'periodic'"
+            )
         assert self.eps is not None  # checked at construction
         coords = coordinates if coordinates is not None else coordinates_for(dyn)
         c = self.constants_for(dyn, law, t, x, coordinates=coords, horizon=horizon)

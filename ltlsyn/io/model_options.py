@@ -121,7 +121,7 @@ def option_sections(data: Mapping[str, Any], where: S.Where) -> dict[str, Any]:
             cost=PlanCost(S.choice(p.get("cost", "distance"), w / "cost", PLAN_COSTS)),
             laws=LawKind(S.choice(p.get("laws", "route"), w / "laws", LAW_KINDS)),
             route_contraction=S.number(
-                p.get("route_contraction", 0.0), w / "route_contraction", nonnegative=True
+                p.get("route_contraction", 0.1), w / "route_contraction", nonnegative=True
             ),
         )
     if "limits" in data:

@@ -53,7 +53,12 @@ def build_report(solution: Solution) -> dict[str, Any]:
     ``min_inter_event``, ``mean_inter_event``, ``tube_error``, ``tube_radius``,
     ``tube_coordinates``, ``satisfied``, ``periodic_equivalent_events``, …},
     ``monitor`` {``prefix``, ``cycle``, ``periodic_part``, ``crossings``},
-    ``timings`` {stage: seconds}.
+    ``laws`` {``kind``, ``segments`` (each with its cells, why it ended, its time
+    bound, log-norm and Lipschitz bounds), ``splits``, ``executed`` (per executed
+    segment: start, end, samples, how it handed over, the restart offset)} or null,
+    ``timings`` {stage: seconds}.  ``simulation.more_than_periodic`` says plainly
+    whether the triggered run sent more samples than periodic sampling needs for
+    the same tube.
 
     Examples
     --------
@@ -87,6 +92,7 @@ def build_report(solution: Solution) -> dict[str, Any]:
         "unrealizable": None,
         "simulation": None,
         "monitor": None,
+        "laws": None,
         "timings": {k: round(v, 6) for k, v in solution.timings.items()},
     }
     if solution.abstraction is not None:
@@ -123,7 +129,10 @@ def build_report(solution: Solution) -> dict[str, Any]:
             "periodic_equivalent_events": base.events if base else None,
             "periodic_equivalent_period": _num(base.period) if base else None,
             "events_over_periodic": _num(base.ratio) if base else None,
+            "more_than_periodic": (run.n_events > base.events) if base else None,
         }
+        if solution.segments is not None:
+            out["laws"] = _laws(solution)
         if ver is not None:
             out["monitor"] = {
                 "regions": "original",
@@ -133,6 +142,40 @@ def build_report(solution: Solution) -> dict[str, Any]:
                 "crossings": [round(float(t), 9) for t in ver.timeline.times],
             }
     return out
+
+
+def _laws(solution: Solution) -> dict[str, Any]:
+    """The route segments and how each was executed (docs/route_laws.md)."""
+    segments = solution.segments
+    run = solution.run
+    assert segments is not None and run is not None
+    times = np.asarray(run.sample_times, dtype=float)
+    executed = []
+    for leg in run.legs:
+        inside = (times >= leg.start) & (times < leg.end)
+        executed.append(
+            {
+                "segment": leg.segment,
+                "start": _num(leg.start),
+                "end": _num(leg.end),
+                "samples": int(inside.sum()),
+                "start_cell": leg.start_cell,
+                "restart_offset": _num(leg.restart_offset),
+                "handover": str(leg.handover) if leg.handover is not None else None,
+                "trigger": leg.trigger,
+            }
+        )
+    return {
+        "kind": "route",
+        "seconds": round(segments.seconds, 6),
+        "segments": [_jsonable(s.summary()) for s in segments.segments],
+        "splits": segments.splits(),
+        "executed": executed,
+    }
+
+
+def _jsonable(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: (_num(v) if isinstance(v, float) else v) for k, v in d.items()}
 
 
 def trajectory_csv(solution: Solution) -> str:

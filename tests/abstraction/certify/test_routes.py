@@ -53,21 +53,40 @@ def _exits(part, route: list[int], stay: bool) -> list[int]:
     return out + [-1] if stay else out
 
 
-def _cells_visited(part, law_fn, rhs, x0, horizon):
-    """The cells a trajectory visits (stuttering removed), re-simulated at rtol 1e-10."""
-    sol = solve_ivp(
-        lambda t, x: rhs(x, law_fn(x)), (0, horizon), x0, rtol=1e-10, atol=1e-12, max_step=0.01
-    )
-    cells = []
-    for y in sol.y.T:
-        lam = part.barycentric(np.arange(part.n_cells), np.broadcast_to(y, (part.n_cells, 2)))
-        inside = np.flatnonzero(lam.min(axis=1) >= -1e-9)
-        if inside.size == 0:
-            cells.append(-1)  # left the mesh
-        elif not cells or cells[-1] not in inside:
-            cells.append(int(inside[0]))
-    reduced = [c for i, c in enumerate(cells) if i == 0 or c != cells[i - 1]]
-    return reduced, sol
+def _cells_at(part, p):
+    """Every cell whose closure holds ``p`` (a point on a facet lies in both cells)."""
+    lam = part.barycentric(np.arange(part.n_cells), np.broadcast_to(p, (part.n_cells, p.size)))
+    return set(np.flatnonzero(lam.min(axis=1) >= -1e-9).tolist())
+
+
+def _walk(part, sol, path):
+    """How far along ``path`` the dense trajectory ``sol`` follows it, leaving each cell
+    into the next (a visit too short for the solver's grid is found by bisection).
+
+    Returns ``(k, t, entries)``: the trajectory stays in ``path[:k+1]``, in order, and
+    at ``t`` it leaves ``path[k]`` into a cell off the path (``t = None``: it never
+    does); ``entries[i]`` is when it entered ``path[i]``.
+    """
+    k = 0
+    entries = [float(sol.t[0])]
+    assert path[0] in _cells_at(part, sol.sol(sol.t[0]))
+    t_prev = float(sol.t[0])
+    for t in sol.t[1:]:
+        while path[k] not in _cells_at(part, sol.sol(t)):
+            lo, hi = t_prev, float(t)
+            for _ in range(40):  # the first moment it is outside path[k]
+                mid = 0.5 * (lo + hi)
+                if path[k] in _cells_at(part, sol.sol(mid)):
+                    lo = mid
+                else:
+                    hi = mid
+            if k + 1 < len(path) and path[k + 1] in _cells_at(part, sol.sol(hi)):
+                k, t_prev = k + 1, hi
+                entries.append(hi)
+            else:
+                return k, hi, entries
+        t_prev = float(t)
+    return k, None, entries
 
 
 @pytest.fixture(scope="module")
@@ -93,19 +112,26 @@ def test_every_segment_is_visited_in_order_within_its_time_bounds(affine_cut):
     for seg in cut.segments:
         cert = seg.certificate
         route = list(cert.cells)
+        target = -1 if cert.exits[-1] < 0 else int(part.neighbours[route[-1], cert.exits[-1]])
         for start in range(len(route)):
-            x0 = part.centres[route[start]]
             finite = cert.time_bounds[start:]
             budget = float(np.sum(finite[np.isfinite(finite)]))
-            visited, sol = _cells_visited(part, cert.law, rhs, x0, budget + 0.5)
-            target = -1 if cert.exits[-1] < 0 else int(part.neighbours[route[-1], cert.exits[-1]])
-            expected = route[start:] + ([] if target < 0 else [target])
-            # exactly the rest of the route, in order, then the cell its last exit leads to
-            assert visited[: len(expected)] == expected, (seg.index, start, visited)
-            if target >= 0:  # and it gets there within the sum of the time bounds
-                lam = part.barycentric(np.full(sol.t.size, target), sol.y.T).min(axis=1)
-                arrival = float(sol.t[np.flatnonzero(lam >= -1e-9)[0]])
-                assert arrival <= budget + 1e-6
+            sol = solve_ivp(
+                lambda t, x, law=cert.law: rhs(x, law(x)),
+                (0.0, budget + 0.5),
+                part.centres[route[start]],
+                rtol=1e-10,
+                atol=1e-12,
+                max_step=0.01,
+                dense_output=True,
+            )
+            path = route[start:] + ([] if target < 0 else [target])
+            k, t_off, entries = _walk(part, sol, path)
+            if target < 0:  # a staying route: it never leaves the last cell
+                assert (k, t_off) == (len(path) - 1, None), (seg.index, start, k, t_off)
+            else:  # exactly the rest of the route, in order, into the target, in time
+                assert k == len(path) - 1, (seg.index, start, k)
+                assert entries[-1] <= budget + 1e-6
             checked += 1
     assert checked >= 10
 
