@@ -135,7 +135,7 @@ class Problem:
             raise self.error(
                 "trigger.kind",
                 f"{kind.value!r} runs on route segments (a synthesized plan with "
-                "[planner] laws = \"route\"); with a given feedback or per-cell laws use "
+                '[planner] laws = "route"); with a given feedback or per-cell laws use '
                 "'delta', 'state_difference', 'kappa' or 'periodic'",
             )
 
