@@ -14,7 +14,7 @@ The names here are the ones a user starts from: :func:`load_problem` (or
 :func:`load_model` and :func:`problem_from_model`), :class:`Problem` for problems
 built in Python, :func:`solve` for the whole pipeline, and its stages
 :func:`abstract`, :func:`robust_automaton`, :func:`plan_problem`,
-:func:`execute`, :func:`verify`.
+:func:`route_laws`, :func:`execute`, :func:`verify`.
 
 Examples
 --------
@@ -47,16 +47,16 @@ from ltlsyn.options import (
 from ltlsyn.pipeline import (
     Abstraction,
     Solution,
-    Verification,
     abstract,
     execute,
     robust_automaton,
+    route_laws,
     solve,
-    verify,
 )
 from ltlsyn.planning.stage import Planning, plan_problem
 from ltlsyn.problem import Problem
 from ltlsyn.status import Status
+from ltlsyn.verification import Verification, verify
 
 __version__ = "0.1.0"
 
@@ -65,6 +65,7 @@ __all__ = [
     "abstract",
     "robust_automaton",
     "plan_problem",
+    "route_laws",
     "execute",
     "verify",
     "load_problem",

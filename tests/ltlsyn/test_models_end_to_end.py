@@ -20,6 +20,9 @@ from ltlsyn.io.model import load_model
 from ltlsyn.pipeline import solve
 from tests.reference.ltl import ap, binary, evaluate, unary
 
+#: end-to-end runs of shipped models (seconds each); they run in CI too
+pytestmark = pytest.mark.slow
+
 F = lambda a: unary("F", a)  # noqa: E731
 G = lambda a: unary("G", a)  # noqa: E731
 U = lambda a, b: binary("U", a, b)  # noqa: E731

@@ -24,6 +24,9 @@ from ltlsyn.options import TriggerKind
 from ltlsyn.pipeline import _options, route_laws, trigger_design
 from tests.paths import REPO
 
+#: end-to-end runs of shipped models (seconds each); they run in CI too
+pytestmark = pytest.mark.slow
+
 MODELS = ["reach_avoid_affine", "paper_example2"]
 
 
@@ -158,3 +161,18 @@ def test_segments_switch_laws_only_at_their_boundaries(routed):
     assert run.sample_kinds.count("switch") == len(run.legs) - 1
     assert all(isinstance(leg.handover, HandoverKind) for leg in run.legs)
     assert run.legs[-1].handover is HandoverKind.END
+
+
+def test_the_reference_restarts_only_where_a_segment_starts(routed):
+    _, _, _, _, run = routed
+    t = np.asarray(run.times)
+    ref = np.asarray(run.reference)
+    jumps = np.linalg.norm(np.diff(ref, axis=0), axis=1)
+    # a restart is a jump of the reference at one instant (two output rows, one time)
+    restarts = t[1:][(np.diff(t) < 1e-12) & (jumps > 1e-9)]
+    starts = np.array([leg.start for leg in run.legs[1:]])
+    for r in restarts:
+        assert np.min(np.abs(starts - r)) < 1e-9, r
+    # each restart with an offset shows as a jump (the check above is not vacuous)
+    moved = [leg.start for leg in run.legs[1:] if leg.restart_offset > 1e-6]
+    assert len(restarts) >= len(moved) > 0 or not moved

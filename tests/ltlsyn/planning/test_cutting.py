@@ -20,6 +20,9 @@ from ltlsyn.pipeline import route_laws
 from ltlsyn.planning import SegmentEnd
 from tests.paths import REPO
 
+#: end-to-end runs of shipped models (seconds each); they run in CI too
+pytestmark = pytest.mark.slow
+
 MODELS = ["reach_avoid_affine", "paper_example2", "patrol_rooms"]
 
 
