@@ -23,12 +23,11 @@ from ltlsyn.execution import (
     SegmentBounds,
     TriggerDesign,
     route_trigger,
-    simulate_route,
 )
 from ltlsyn.execution.route_triggers import SAFETY
 from ltlsyn.execution.tube import coordinates_for
 from ltlsyn.options import TriggerKind
-from ltlsyn.pipeline import _options, route_laws, trigger_design
+from tests.ltlsyn.execution.route_runs import model_segments, run_segments
 from tests.paths import REPO
 
 
@@ -111,20 +110,8 @@ def test_route_triggers_are_refused_for_one_law_and_for_a_given_feedback():
 
 @pytest.fixture(scope="module")
 def affine_run():
-    problem = ltlsyn.load_problem(REPO / "models" / "reach_avoid_affine.toml")
-    a = ltlsyn.abstract(problem)
-    plan = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem)).plan
-    cut = route_laws(problem, a, plan)
-    design = dataclasses.replace(trigger_design(problem), kind=TriggerKind.DYNAMIC_DELTA)
-    run = simulate_route(
-        problem.dyn,
-        cut,
-        problem.x0,
-        trigger=design,
-        eps=problem.eps,
-        laps=problem.simulation.laps,
-        options=_options(problem),
-    )
+    problem, cut = model_segments("reach_avoid_affine")
+    _, run = run_segments(problem, cut, TriggerKind.DYNAMIC_DELTA)
     return problem, cut, run
 
 
@@ -156,16 +143,7 @@ def test_the_generators_bound_bounds_the_error_and_stays_below_the_tube(affine_r
 
 def test_the_oracle_hands_over_when_its_reference_crosses(affine_run):
     problem, cut, _ = affine_run
-    design = dataclasses.replace(trigger_design(problem), kind=TriggerKind.ORACLE)
-    run = simulate_route(
-        problem.dyn,
-        cut,
-        problem.x0,
-        trigger=design,
-        eps=problem.eps,
-        laps=problem.simulation.laps,
-        options=_options(problem),
-    )
+    _, run = run_segments(problem, cut, TriggerKind.ORACLE)
     kinds = {str(leg.handover) for leg in run.legs[:-1]}
     assert kinds <= {"reference", "stay"}
     assert math.isfinite(run.tube_error)

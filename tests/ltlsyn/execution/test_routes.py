@@ -10,19 +10,15 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import ltlsyn
-from ltlsyn.execution import HandoverKind, SimulationOptions, simulate_route
+from ltlsyn.execution import HandoverKind, SimulationOptions
 from ltlsyn.execution.routes import _route_law
 from ltlsyn.execution.tube import coordinates_for
 from ltlsyn.options import TriggerKind
-from ltlsyn.pipeline import _options, route_laws, trigger_design
-from tests.paths import REPO
+from tests.ltlsyn.execution.route_runs import model_segments, run_segments
 
 #: end-to-end runs of shipped models (seconds each); they run in CI too
 pytestmark = pytest.mark.slow
@@ -32,20 +28,8 @@ MODELS = ["reach_avoid_affine", "paper_example2"]
 
 @pytest.fixture(scope="module", params=MODELS)
 def routed(request):
-    problem = ltlsyn.load_problem(REPO / "models" / f"{request.param}.toml")
-    a = ltlsyn.abstract(problem)
-    plan = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem)).plan
-    cut = route_laws(problem, a, plan)
-    design = dataclasses.replace(trigger_design(problem), kind=TriggerKind.DYNAMIC_DELTA)
-    run = simulate_route(
-        problem.dyn,
-        cut,
-        problem.x0,
-        trigger=design,
-        eps=problem.eps,
-        laps=problem.simulation.laps,
-        options=_options(problem),
-    )
+    problem, cut = model_segments(request.param)
+    design, run = run_segments(problem, cut, TriggerKind.DYNAMIC_DELTA)
     return request.param, problem, cut, design, run
 
 
@@ -140,14 +124,11 @@ def test_the_references_word_is_the_plans_up_to_stuttering(routed):
 def test_the_tube_holds_and_holds_again_at_tight_tolerance(routed):
     name, problem, cut, design, run = routed
     assert run.tube_error <= problem.eps
-    tight = simulate_route(
-        problem.dyn,
+    _, tight = run_segments(
+        problem,
         cut,
-        problem.x0,
-        trigger=design,
-        eps=problem.eps,
-        laps=problem.simulation.laps,
-        options=SimulationOptions(rtol=1e-10, atol=1e-12, zeno_floor=problem.simulation.zeno_floor),
+        design.kind,
+        SimulationOptions(rtol=1e-10, atol=1e-12, zeno_floor=problem.simulation.zeno_floor),
     )
     assert tight.tube_error <= problem.eps, name
     assert abs(tight.n_samples - run.n_samples) <= max(3, 0.1 * run.n_samples), name
