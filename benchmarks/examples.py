@@ -72,6 +72,8 @@ def run_one(path: Path, laws: str, trigger: str) -> tuple[dict, object]:
         "switch_events": run.sample_kinds.count("switch") if run else None,
         "periodic_events": base.events if base else None,
         "events_over_periodic": base.ratio if base else None,
+        "a_priori_events": run.a_priori_events if run else None,
+        "a_priori_period": run.a_priori_period if run else None,
         "tube_error": run.tube_error if run else None,
         "tube_radius": problem.eps,
         "min_inter_event": run.min_interval if run else None,
@@ -89,8 +91,9 @@ def table(rows: list[dict]) -> str:
     head = (
         "| model | laws | trigger | status | cells | segments "
         "| events (triggered + law switches) | periodic, same tube | events / periodic "
-        "| tube error / ε | laws s | simulation s | baseline s |\n"
-        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+        "| periodic, a priori | tube error / ε | laws s | simulation s | baseline s "
+        "| total s |\n"
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     )
     lines = []
     for r in rows:
@@ -100,9 +103,10 @@ def table(rows: list[dict]) -> str:
             f"| {_cell(r['segments'])} "
             f"| {_cell(r['events'])} ({_cell(r['trigger_events'])} + {_cell(r['switch_events'])}) "
             f"| {_cell(r['periodic_events'])} | {_cell(r['events_over_periodic'], '{:.2f}')} "
+            f"| {_cell(r['a_priori_events'])} "
             f"| {r['tube_error']:.3g} / {r['tube_radius']:g} "
             f"| {_cell(s.get('laws'), '{:.2f}')} | {_cell(s.get('simulation'), '{:.2f}')} "
-            f"| {_cell(s.get('periodic_baseline'), '{:.2f}')} |"
+            f"| {_cell(s.get('periodic_baseline'), '{:.2f}')} | {_cell(s.get('total'), '{:.2f}')} |"
         )
     return head + "\n".join(lines) + "\n"
 

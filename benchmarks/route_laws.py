@@ -12,7 +12,7 @@ samples, the tube error, the number of segments and the seconds of the laws stag
 The defaults (``route_contraction = 0.1``, ``gradient_weight = 1``) are the
 configuration with the fewest dynamic-δ samples on Example 2 and
 reach_avoid_affine; patrol_rooms does best with neutral laws, which its model file
-asks for (docs/route_laws.md §9).
+asks for (docs/route_laws.md §10).
 """
 
 from __future__ import annotations

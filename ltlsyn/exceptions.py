@@ -36,6 +36,7 @@ __all__ = [
     "SimulationError",
     "ZenoError",
     "MissedEventError",
+    "TubeLimitError",
     "TriggerError",
     "StabilityError",
     "ProductError",
@@ -126,6 +127,18 @@ class ZenoError(SimulationError):
 
 class MissedEventError(SimulationError):
     """An event was found on the re-check grid but could not be located exactly."""
+
+
+class TubeLimitError(SimulationError):
+    """The tube error passed ``SimulationOptions.tube_limit``: a run asked to stop there did.
+
+    ``tube_error`` is the largest error seen up to the stop (a lower bound on the
+    whole run's).
+    """
+
+    def __init__(self, message: str, *, tube_error: float) -> None:
+        super().__init__(message)
+        self.tube_error = float(tube_error)
 
 
 class TriggerError(LtlsynError, ValueError):

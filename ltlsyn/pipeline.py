@@ -76,6 +76,10 @@ __all__ = [
 
 Progress = Callable[[str], None]
 
+#: Relative tolerance of the periodic baseline's search runs (its answer is rerun at the
+#: problem's own tolerance); measured on Example 2, the tube error moves by 1e-4 of itself.
+SCREEN_RTOL = 1e-5
+
 
 def _quiet(_: str) -> None:
     return None
@@ -224,6 +228,13 @@ def _options(problem: Problem) -> SimulationOptions:
     return SimulationOptions(rtol=sim.rtol, atol=sim.atol, zeno_floor=sim.zeno_floor)
 
 
+def _screening_options(opts: SimulationOptions) -> SimulationOptions:
+    """Looser solver settings for the baseline's search runs (its answer is rerun at ``opts``)."""
+    return dataclasses.replace(
+        opts, rtol=max(opts.rtol, SCREEN_RTOL), atol=max(opts.atol, SCREEN_RTOL * 1e-2)
+    )
+
+
 def execute(
     problem: Problem,
     *,
@@ -231,6 +242,7 @@ def execute(
     plan: Plan | None = None,
     segments: SegmentedPlan | None = None,
     trigger: Trigger | TriggerDesign | None = None,
+    options: SimulationOptions | None = None,
 ) -> Run:
     """Event-triggered execution (stage 5).
 
@@ -238,9 +250,11 @@ def execute(
     segment (:func:`~ltlsyn.execution.simulate_route`).  With ``fts`` and ``plan``:
     each step by its transition's law (:func:`~ltlsyn.execution.simulate_plan`).
     For a problem with a given global feedback: that feedback.  ``trigger``
-    overrides the problem's trigger design (used for the periodic baseline).
+    overrides the problem's trigger design (used for the periodic baseline),
+    ``options`` the solver settings of its ``[simulation]`` table.
     """
     design = trigger if trigger is not None else trigger_design(problem)
+    opts = options if options is not None else _options(problem)
     if problem.feedback is not None:
         trig = design
         if isinstance(design, TriggerDesign):
@@ -252,7 +266,7 @@ def execute(
             trigger=trig,
             horizon=problem.simulation.horizon,
             delays=_delays(problem),
-            options=_options(problem),
+            options=opts,
         )
     if segments is not None:
         if not isinstance(design, TriggerDesign):
@@ -265,7 +279,7 @@ def execute(
             eps=float(problem.eps),
             laps=problem.simulation.laps,
             delays=_delays(problem),
-            options=_options(problem),
+            options=opts,
         )
     if fts is None or plan is None:
         raise SimulationError(
@@ -380,21 +394,36 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         if problem.planner.laws is LawKind.ROUTE:
             segments = stage("laws", lambda: route_laws(problem, abstraction, plan))
 
-        def rerun(trig: Any = None) -> Run:
-            return execute(problem, fts=abstraction.fts, plan=plan, segments=segments, trigger=trig)
+        def rerun(trig: Any = None, options: SimulationOptions | None = None) -> Run:
+            return execute(
+                problem,
+                fts=abstraction.fts,
+                plan=plan,
+                segments=segments,
+                trigger=trig,
+                options=options,
+            )
 
         run = stage("simulation", rerun)
         lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
     else:
 
-        def rerun(trig: Any = None) -> Run:
-            return execute(problem, trigger=trig)
+        def rerun(trig: Any = None, options: SimulationOptions | None = None) -> Run:
+            return execute(problem, trigger=trig, options=options)
 
         run = stage("simulation", rerun)
     verification = stage("monitoring", lambda: verify(problem, run, lap_start=lap_start))
     base = None
     if baseline and run.n_events > 0:
-        base = stage("periodic_baseline", lambda: periodic_baseline(run, rerun))
+        # a periodic run stops once it breaks the tube it must keep
+        full = dataclasses.replace(_options(problem), tube_limit=max(run.tube_error, 1e-300))
+        loose = _screening_options(full)
+        base = stage(
+            "periodic_baseline",
+            lambda: periodic_baseline(
+                run, lambda trig: rerun(trig, full), screen=lambda trig: rerun(trig, loose)
+            ),
+        )
     timings["total"] = time.perf_counter() - start
     status = Status.SATISFIED if verification.ok else Status.VIOLATED
     return Solution(

@@ -169,8 +169,9 @@ def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
     circumradius about it ``ρ_c = max_v ‖v − m_c‖`` is kept when ``dist(m_c, R) ≤
     radius + ρ_c`` (``R`` the union of the route's cells), which every cell that
     meets the neighbourhood satisfies (``dist(c, R) ≥ dist(m_c, R) − ρ_c``).
-    Candidates come from a cheaper superset (the centroid within ``radius + ρ_c +``
-    the largest route cell diameter of a route vertex).
+    Candidates come from cheaper supersets: centroids within ``radius + max_c ρ_c +
+    ρ_r`` of a route cell's centroid ``m_r``, then within ``radius + ρ_c + max_r ρ_r``
+    (both bound ``dist(m_c, m_r) ≤ dist(m_c, r) + ρ_r``).
 
     Examples
     --------
@@ -187,10 +188,17 @@ def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
     corners = pts[simp]
     centres = corners.mean(axis=1)
     rho = np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
-    others = np.setdiff1d(np.arange(len(simp)), cells)
+    if cells.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    # candidates: centroids within radius + max ρ + the route cell's ρ of a route centroid
+    tree = cKDTree(centres)
+    reach_all = radius + float(rho.max())
+    found = tree.query_ball_point(centres[cells], reach_all + rho[cells])
+    candidates = np.unique(np.fromiter((c for near in found for c in near), dtype=np.int64))
+    others = np.setdiff1d(candidates, cells)
+    route_tree = cKDTree(centres[cells])
     reach = radius + rho[others]  # keep c when dist(m_c, R) ≤ reach_c
-    tree = cKDTree(centres[cells])
-    pairs = tree.query_ball_point(centres[others], reach + float(rho[cells].max()))
+    pairs = route_tree.query_ball_point(centres[others], reach + float(rho[cells].max()))
     keep = []
     for i, near in enumerate(pairs):
         if not near:

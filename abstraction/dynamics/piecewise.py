@@ -173,12 +173,14 @@ class PiecewiseAffineLaw:
     def inside(self, x: Any) -> bool:
         """Whether ``x`` lies in the domain the mesh covers (up to 1e-9 relative)."""
         y = np.asarray(x, dtype=float)
-        return bool((self.domain_A @ y <= self._domain_reach).all())
+        return bool(np.all(self.domain_A @ y <= self._domain_reach))
 
     def _walk(self, y: np.ndarray) -> int:
         """The cell containing ``y`` (inside the domain), walking from the last one found."""
         neighbours = self.mesh.neighbours
-        y1 = np.append(y, 1.0)
+        y1 = np.empty(y.size + 1)
+        y1[:-1] = y
+        y1[-1] = 1.0
         cell = self._last[0]
         for _ in range(_WALK_STEPS):
             lam = self._bary[cell] @ y1

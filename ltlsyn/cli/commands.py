@@ -189,6 +189,11 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
     if sim["periodic_equivalent_events"] is not None:
         periodic = f" (periodic sampling needs {sim['periodic_equivalent_events']} for that tube)"
     say(f"  events          {sim['events']}{periodic}")
+    if sim.get("a_priori_period") is not None:
+        say(
+            f"  a priori        period {sim['a_priori_period']:.3g} s proven by the laws' bounds: "
+            f"{sim['a_priori_events']} events"
+        )
     if sim.get("more_than_periodic"):
         say(
             "  NOTE            the trigger sent MORE samples than periodic sampling with the "

@@ -11,7 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ltlsyn.exceptions import SimulationError, TriggerError
+from ltlsyn.exceptions import SimulationError, TriggerError, TubeLimitError
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.triggers import PeriodicTrigger
 
@@ -35,7 +35,9 @@ class PeriodicBaseline:
     ratio : float
         Event-triggered events / periodic events (< 1: the trigger needs fewer).
     evaluations : int
-        Periodic runs simulated.
+        Periodic runs simulated at the run's own solver tolerance.
+    screening : int
+        Cheaper periodic runs that located the boundary (0 without ``screen``).
     """
 
     period: float
@@ -44,12 +46,14 @@ class PeriodicBaseline:
     target: float
     ratio: float
     evaluations: int
+    screening: int = 0
 
 
 def periodic_baseline(
     run: Run,
     rerun: Callable[[Any], Run],
     *,
+    screen: Callable[[Any], Run] | None = None,
     rel_tol: float = 0.02,
     max_evaluations: int = 24,
 ) -> PeriodicBaseline:
@@ -58,7 +62,10 @@ def periodic_baseline(
     ``rerun(trigger)`` must simulate the same problem with the given trigger (a
     :class:`~ltlsyn.execution.PeriodicTrigger` with ``eps = run.eps`` is passed); a
     rerun that stops with a :class:`~ltlsyn.exceptions.SimulationError` (a plan step
-    that never reaches its exit facet under too slow sampling) counts as failing.
+    that never reaches its exit facet under too slow sampling) counts as failing; one
+    that stops with a :class:`~ltlsyn.exceptions.TubeLimitError` (run with
+    ``SimulationOptions.tube_limit`` = the run's tube error, it stops once it breaks
+    that tube) fails with the error it reached.
 
     The search starts at the run's mean inter-sample time ``p₀ = duration / samples``
     and steps by factors of 2 until a passing period ``p_lo`` (tube error ≤ the
@@ -70,6 +77,13 @@ def periodic_baseline(
     ``rel_tol`` of the boundary's).  The tube error need not be monotone in the
     period, so the result is the boundary between a passing and a failing period on
     that path, not necessarily the largest passing period.
+
+    ``screen``, when given, is a cheaper simulation of the same problem (a looser
+    solver tolerance): the bracket is found and narrowed with it, and only the
+    answer is simulated by ``rerun``.  If that run does not keep the tube, the
+    period steps down by factors ``1 + rel_tol`` (``rerun`` each time) until one
+    does (at most 4 times; then the search is redone with ``rerun``).  The reported
+    period, count and tube error are always ``rerun``'s.
 
     Raises
     ------
@@ -90,21 +104,73 @@ def periodic_baseline(
     if not rel_tol > 0.0:
         raise TriggerError("periodic_baseline: rel_tol must be > 0")
     target = run.tube_error
-    evaluations = 0
+    counts = {"full": 0, "screen": 0}
     duration = max(run.duration, 1e-12)
 
-    def attempt(period: float) -> tuple[Run | None, float]:
-        nonlocal evaluations
-        evaluations += 1
+    def attempt(period: float, sim: Callable[[Any], Run], key: str) -> tuple[Run | None, float]:
+        counts[key] += 1
         try:
-            trial = rerun(PeriodicTrigger(period=period, eps=run.eps))
+            trial = sim(PeriodicTrigger(period=period, eps=run.eps))
+        except TubeLimitError as stop:  # a run told to stop once it broke the tube
+            return None, stop.tube_error
         except SimulationError:
             return None, math.inf
         return trial, trial.tube_error
 
-    p0 = min(duration / max(run.n_samples, 1), duration)
-    trial, err = attempt(p0)
-    lo = hi = p0
+    probe = screen if screen is not None else rerun
+    key = "screen" if screen is not None else "full"
+    found: Run | None
+    lo, found = _boundary(
+        lambda p: attempt(p, probe, key),
+        target=target,
+        start=min(duration / max(run.n_samples, 1), duration),
+        duration=duration,
+        rel_tol=rel_tol,
+        budget=max_evaluations,
+    )
+    if screen is not None:
+        found = None
+        for _ in range(4):
+            trial, err = attempt(lo, rerun, "full")
+            if err <= target:
+                found = trial
+                break
+            lo /= 1.0 + rel_tol
+        if found is None:  # the screening runs misled the search: search with full runs
+            lo, found = _boundary(
+                lambda p: attempt(p, rerun, "full"),
+                target=target,
+                start=lo,
+                duration=duration,
+                rel_tol=rel_tol,
+                budget=max_evaluations,
+            )
+    assert found is not None
+    ratio = run.n_events / found.n_events if found.n_events else math.inf
+    return PeriodicBaseline(
+        period=lo,
+        events=found.n_events,
+        tube_error=found.tube_error,
+        target=target,
+        ratio=ratio,
+        evaluations=counts["full"],
+        screening=counts["screen"],
+    )
+
+
+def _boundary(
+    attempt: Callable[[float], tuple[Run | None, float]],
+    *,
+    target: float,
+    start: float,
+    duration: float,
+    rel_tol: float,
+    budget: int,
+) -> tuple[float, Run]:
+    """Bracket and narrow the passing/failing boundary (see :func:`periodic_baseline`)."""
+    evaluations = 1
+    trial, err = attempt(start)
+    lo = hi = start
     good, e_lo, e_hi = None, math.nan, math.nan
     if err <= target:
         good, e_lo = trial, err
@@ -112,6 +178,7 @@ def periodic_baseline(
         while hi == math.inf and lo < duration:
             cand = min(2.0 * lo, duration)
             trial, err = attempt(cand)
+            evaluations += 1
             if err <= target:
                 lo, good, e_lo = cand, trial, err
             else:
@@ -128,11 +195,12 @@ def periodic_baseline(
                     f"≤ {target:.4g}"
                 )
             trial, err = attempt(lo)
+            evaluations += 1
             if err <= target:
                 good, e_lo = trial, err
             else:
                 hi, e_hi = lo, err
-    while hi < math.inf and hi / lo - 1.0 > rel_tol and evaluations < max_evaluations:
+    while hi < math.inf and hi / lo - 1.0 > rel_tol and evaluations < budget:
         mid = math.sqrt(lo * hi)
         if 0 < e_lo < target < e_hi < math.inf:
             slope = (math.log(e_hi) - math.log(e_lo)) / (math.log(hi) - math.log(lo))
@@ -141,17 +209,10 @@ def periodic_baseline(
             if math.log(guess / lo) > 0.25 * width and math.log(hi / guess) > 0.25 * width:
                 mid = guess
         trial, err = attempt(mid)
+        evaluations += 1
         if err <= target:
             lo, good, e_lo = mid, trial, err
         else:
             hi, e_hi = mid, err
     assert good is not None  # a passing period was found above
-    ratio = run.n_events / good.n_events if good.n_events else math.inf
-    return PeriodicBaseline(
-        period=lo,
-        events=good.n_events,
-        tube_error=good.tube_error,
-        target=target,
-        ratio=ratio,
-        evaluations=evaluations,
-    )
+    return lo, good

@@ -50,6 +50,7 @@ from ltlsyn.exceptions import (
     ResourceLimitError,
     SimulationError,
     TriggerError,
+    TubeLimitError,
     ZenoError,
 )
 from ltlsyn.execution.delays import DelayModel
@@ -328,6 +329,15 @@ class Engine:
             z_grid = np.column_stack((z_grid[:, keep], sol.sol(t_end)))
         z_end = z_grid[:, -1].copy()
         self.record(grid, z_grid, sol.sol)
+        if math.isfinite(opts.tube_limit):
+            diff = self.coords.map(z_grid[:n].T) - self.coords.map(z_grid[n : 2 * n].T)
+            worst = float(np.sqrt(np.einsum("ij,ij->i", diff, diff)).max())
+            if worst > opts.tube_limit:
+                raise TubeLimitError(
+                    f"tube error {worst:.6g} above the limit {opts.tube_limit:.6g} by "
+                    f"t = {t_end:.6g}",
+                    tube_error=worst,
+                )
         return t_end, z_end, kind
 
     def _grid(self, steps: np.ndarray, t0: float, t_end: float) -> np.ndarray:

@@ -42,6 +42,7 @@ from abstraction.dynamics.piecewise import PiecewiseAffineLaw
 from abstraction.dynamics.systems import Dynamics, Unicycle
 from abstraction.geometry.polytopes import simplex_distance
 from ltlsyn.exceptions import SimulationError
+from ltlsyn.execution.apriori import a_priori_period, held_input_rate
 from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.engine import Engine, _Check
 from ltlsyn.execution.route_triggers import SegmentBounds, delta_norm, route_trigger
@@ -71,6 +72,7 @@ class _Active:
     start_cell: int
     handover: Handover
     bounds: SegmentBounds
+    a_priori_period: float | None
 
 
 def _route_law(cert: RouteCertificate, dyn: Dynamics) -> Law:
@@ -99,6 +101,7 @@ class RouteEngine(Engine):
         super().__init__(dyn, design, delays, coords, opts)
         self.design, self.eps, self.partition = design, float(eps), partition
         self._laws: dict[int, Law] = {}
+        self._rates: dict[int, float | None] = {}
 
     # -- per segment -----------------------------------------------------------
     def activate(
@@ -132,6 +135,19 @@ class RouteEngine(Engine):
         )
         if index not in self._laws:
             self._laws[index] = _route_law(cert, self.dyn)
+            lo, hi = self.design.lo, self.design.hi
+            self._rates[index] = (
+                None
+                if lo is None or hi is None
+                else held_input_rate(
+                    self.dyn,
+                    self._laws[index],
+                    lo=np.asarray(lo, dtype=float) - self.eps,
+                    hi=np.asarray(hi, dtype=float) + self.eps,
+                    cells=cert.region,
+                )
+            )
+        rate = self._rates[index]
         return _Active(
             segment=seg,
             cert=cert,
@@ -142,6 +158,7 @@ class RouteEngine(Engine):
             start_cell=start_cell,
             handover=plan.handover(index),
             bounds=bounds,
+            a_priori_period=(None if rate is None else a_priori_period(rate, bounds)),
         )
 
     def route_rhs(self, active: _Active) -> Callable[[float, np.ndarray], np.ndarray]:
@@ -292,6 +309,7 @@ class RouteEngine(Engine):
                     restart_offset=active.bounds.restart_offset,
                     handover=HandoverKind.END if last else HandoverKind(kind),
                     reference_cell=ref_cell,
+                    a_priori_period=active.a_priori_period,
                 )
             )
             if last:

@@ -44,6 +44,10 @@ class SimulationOptions:
         ``constants="horizon"`` (``max_step_time`` when the FTS has no time bound).
     max_step_time : float
         Step time limit when the FTS has no time bound.
+    tube_limit : float
+        Stop with :class:`~ltlsyn.exceptions.TubeLimitError` as soon as the tube
+        error on the re-check grid exceeds this (the periodic baseline's runs: one
+        that breaks the tube it must keep need not be simulated to the end).
 
     Examples
     --------
@@ -65,6 +69,7 @@ class SimulationOptions:
     self_loop_time: float = 5.0
     step_timeout: float = 1.5
     max_step_time: float = 1000.0
+    tube_limit: float = math.inf
 
     def __post_init__(self) -> None:
         for name in (
@@ -75,6 +80,7 @@ class SimulationOptions:
             "self_loop_time",
             "step_timeout",
             "max_step_time",
+            "tube_limit",
         ):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not value > 0 or math.isnan(value):

@@ -51,7 +51,9 @@ def build_report(solution: Solution) -> dict[str, Any]:
     ``plan`` {``prefix``, ``cycle``, ``cost``} or null, ``unrealizable`` (the reason)
     or null, ``simulation`` {``trigger``, ``horizon``, ``events``,
     ``min_inter_event``, ``mean_inter_event``, ``tube_error``, ``tube_radius``,
-    ``tube_coordinates``, ``satisfied``, ``periodic_equivalent_events``, …},
+    ``tube_coordinates``, ``satisfied``, ``periodic_equivalent_events``,
+    ``a_priori_period`` (the period the route laws' bounds prove, docs/route_laws.md),
+    ``a_priori_events``, …},
     ``monitor`` {``prefix``, ``cycle``, ``periodic_part``, ``crossings``},
     ``laws`` {``kind``, ``segments`` (each with its cells, why it ended, its time
     bound, log-norm and Lipschitz bounds), ``splits``, ``executed`` (per executed
@@ -130,6 +132,11 @@ def build_report(solution: Solution) -> dict[str, Any]:
             "periodic_equivalent_period": _num(base.period) if base else None,
             "events_over_periodic": _num(base.ratio) if base else None,
             "more_than_periodic": (run.n_events > base.events) if base else None,
+            "periodic_runs": (
+                {"full_tolerance": base.evaluations, "screening": base.screening} if base else None
+            ),
+            "a_priori_period": _num(run.a_priori_period) if run.a_priori_period else None,
+            "a_priori_events": run.a_priori_events,
         }
         if solution.segments is not None:
             out["laws"] = _laws(solution)

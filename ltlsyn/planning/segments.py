@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -197,6 +198,14 @@ class SegmentedPlan:
 
     def handover(self, index: int) -> Handover:
         """Where segment ``index`` hands over to the next one (see :class:`Handover`)."""
+        return self._handovers[index]
+
+    @cached_property
+    def _handovers(self) -> tuple[Handover, ...]:
+        """Every segment's hand-over, computed once (each run activates them many times)."""
+        return tuple(self._handover(i) for i in range(len(self.segments)))
+
+    def _handover(self, index: int) -> Handover:
         seg = self.segments[index]
         nxt = self.next_segment(index)
         feeders = tuple(c for c, _ in nxt.certificate.feeders)

@@ -311,6 +311,44 @@ def test_periodic_baseline_on_example1(example1_unit_run):
     assert base.ratio == pytest.approx(9 / base.events) and base.ratio < 1
 
 
+@pytest.mark.parametrize("screen_rtol", [1e-5, 1e-2])
+def test_periodic_baseline_screened_answer_is_a_full_tolerance_run(example1_unit_run, screen_rtol):
+    """With a screen the reported figures are those of a run at the full tolerance."""
+    dyn, law, x0 = example1()
+
+    def rerun(trigger, rtol=1e-8):
+        opts = SimulationOptions(rtol=rtol, atol=rtol * 1e-2)
+        return simulate(dyn, law, x0, trigger=trigger, horizon=HORIZON, options=opts)
+
+    base = periodic_baseline(
+        example1_unit_run, rerun, screen=lambda trig: rerun(trig, screen_rtol), rel_tol=1e-2
+    )
+    check = rerun(PeriodicTrigger(period=base.period))
+    assert check.tube_error == base.tube_error <= example1_unit_run.tube_error
+    assert check.n_events == base.events
+    assert base.evaluations >= 1 and base.screening >= 2
+    plain = periodic_baseline(example1_unit_run, rerun, rel_tol=1e-2)
+    assert base.events == pytest.approx(plain.events, rel=0.03)
+
+
+def test_periodic_baseline_recovers_from_a_misleading_screen(example1_unit_run):
+    """A screen that passes everything: the full runs step down to a passing period."""
+    dyn, law, x0 = example1()
+
+    def rerun(trigger):
+        return simulate(dyn, law, x0, trigger=trigger, horizon=HORIZON)
+
+    def liar(trigger):
+        return example1_unit_run  # "keeps the tube" at any period
+
+    base = periodic_baseline(example1_unit_run, rerun, screen=liar, rel_tol=1e-2)
+    check = rerun(PeriodicTrigger(period=base.period))
+    assert check.tube_error <= example1_unit_run.tube_error
+    assert base.events == check.n_events
+    plain = periodic_baseline(example1_unit_run, rerun, rel_tol=1e-2)
+    assert base.period == pytest.approx(plain.period, rel=0.05)
+
+
 # ------------------------------------------------------------------- plans
 
 
