@@ -29,11 +29,11 @@ from abstraction.certify.conditions import (
     vertex_conditions,
 )
 from abstraction.certify.fts import FTS, fts_to_dot
+from abstraction.certify.route_geometry import exit_time_bounds, halo_cells
 from abstraction.certify.routes import (
     RouteCertificate,
     RouteOptions,
     certify_route,
-    halo_cells,
 )
 from abstraction.certify.transitions import (
     CertifiedTransitions,
@@ -60,4 +60,5 @@ __all__ = [
     "RouteCertificate",
     "RouteOptions",
     "halo_cells",
+    "exit_time_bounds",
 ]

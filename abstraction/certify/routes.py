@@ -48,7 +48,6 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial import cKDTree
 
 from abstraction.certify.conditions import (
     InputSet,
@@ -57,13 +56,13 @@ from abstraction.certify.conditions import (
     simplex_geometry,
     vertex_conditions,
 )
+from abstraction.certify.route_geometry import exit_time_bounds, halo_cells
 from abstraction.certify.route_growth import RouteGrowth, flow_dynamics
 from abstraction.certify.route_lp import RouteLP
 from abstraction.certify.route_norms import cell_log_norms, local_max
 from abstraction.dynamics.piecewise import PiecewiseAffineLaw
 from abstraction.dynamics.systems import Dynamics
 from abstraction.exceptions import LawError
-from abstraction.geometry.polytopes import simplex_distance
 from abstraction.partition.simplicial import Partition
 
 __all__ = [
@@ -72,7 +71,6 @@ __all__ = [
     "RouteGrowth",
     "certify_route",
     "flow_dynamics",
-    "halo_cells",
 ]
 
 
@@ -162,60 +160,6 @@ class RouteOptions:
         )
 
 
-def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
-    """Cells not in ``cells`` that may meet the ``radius``-neighbourhood of their union.
-
-    A superset, tight up to the cells' size: a cell ``c`` with centroid ``m_c`` and
-    circumradius about it ``ρ_c = max_v ‖v − m_c‖`` is kept when ``dist(m_c, R) ≤
-    radius + ρ_c`` (``R`` the union of the route's cells), which every cell that
-    meets the neighbourhood satisfies (``dist(c, R) ≥ dist(m_c, R) − ρ_c``).
-    Candidates come from cheaper supersets: centroids within ``radius + max_c ρ_c +
-    ρ_r`` of a route cell's centroid ``m_r``, then within ``radius + ρ_c + max_r ρ_r``
-    (both bound ``dist(m_c, m_r) ≤ dist(m_c, r) + ρ_r``).
-
-    Examples
-    --------
-    >>> from abstraction.geometry import box
-    >>> from abstraction.partition import build_partition
-    >>> part = build_partition(box([[0, 4], [0, 1]]), {}, max_cell_size=1.0)
-    >>> near = halo_cells(part, [0], 0.0)
-    >>> bool(set(near.tolist()) >= {int(c) for c in part.neighbours[0] if c >= 0})
-    True
-    """
-    cells = np.asarray(cells, dtype=np.int64)
-    pts = partition.points
-    simp = partition.simplices
-    corners = pts[simp]
-    centres = corners.mean(axis=1)
-    rho = np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
-    if cells.size == 0:
-        return np.zeros(0, dtype=np.int64)
-    # candidates: centroids within radius + max ρ + the route cell's ρ of a route centroid
-    tree = cKDTree(centres)
-    reach_all = radius + float(rho.max())
-    found = tree.query_ball_point(centres[cells], reach_all + rho[cells])
-    candidates = np.unique(np.fromiter((c for near in found for c in near), dtype=np.int64))
-    others = np.setdiff1d(candidates, cells)
-    route_tree = cKDTree(centres[cells])
-    reach = radius + rho[others]  # keep c when dist(m_c, R) ≤ reach_c
-    pairs = route_tree.query_ball_point(centres[others], reach + float(rho[cells].max()))
-    keep = []
-    for i, near in enumerate(pairs):
-        if not near:
-            continue
-        c, m = int(others[i]), centres[others[i]]
-        route = cells[near]
-        lower = np.linalg.norm(centres[route] - m, axis=1) - rho[route]  # ≤ dist(m, r)
-        upper = np.linalg.norm(corners[route] - m, axis=2).min(axis=1)  # ≥ dist(m, r)
-        if (upper <= reach[i]).any():
-            keep.append(c)
-            continue
-        unsure = route[lower <= reach[i]]
-        if any(simplex_distance(corners[r], m) <= reach[i] for r in unsure):
-            keep.append(c)
-    return np.asarray(keep, dtype=np.int64)
-
-
 @dataclass(frozen=True, kw_only=True, eq=False)
 class RouteCertificate:
     """A certified route law and what the trigger needs to know about it.
@@ -236,7 +180,8 @@ class RouteCertificate:
         The cells around the route whose vertices the LP chose (see the module
         docstring).
     time_bounds : ndarray
-        Per route cell, ``h_i / s_i`` (``inf`` for a staying cell).
+        Per route cell, its exit-time bound ``h_i / L(a_i, b_i)`` (:func:`exit_time_bounds`;
+        at most ``h_i / s_i``; ``inf`` for a staying cell).
     exit_speeds : ndarray
         Per route cell, the smallest certified speed through its exit facet.
     region : ndarray of int
@@ -407,7 +352,7 @@ def certify_route(
         )
     speeds = np.where(facets >= 0, conditions.outward, np.inf)
     h = np.where(facets >= 0, geometry.heights[route, np.maximum(facets, 0)], 0.0)
-    time_bounds = np.where(facets >= 0, h / speeds, np.inf)
+    time_bounds = exit_time_bounds(geometry.normals[route], velocity, facets, h)
     cell_mu = cell_log_norms(partition, flow, law, region)
     local_mu = local_max(partition, region, cell_mu, halo_radius)
     K = len(cells)

@@ -11,11 +11,13 @@
 * delays — :class:`ConstantDelay`, :class:`UniformDelay`, the Lambert-W bound
   (:func:`delay_bound`);
 * simulation — :func:`simulate` (one law) and :func:`simulate_plan` (a plan's
-  laws), returning a :class:`Run`; :func:`periodic_baseline` for the comparison;
+  laws), returning a :class:`Run`; :func:`periodic_baseline` for the comparison,
+  and :func:`a_priori_period` for the period a route segment's bounds prove;
 * route segments (docs/route_laws.md) — :func:`simulate_route` runs a
   :class:`~ltlsyn.planning.SegmentedPlan` with one reference per segment and its
   route law, under :func:`route_trigger`'s triggers: the paper's static ones with the
-  segment's constants, :class:`DynamicDeltaTrigger`, :class:`OracleTrigger`.
+  segment's constants, :class:`DynamicDeltaTrigger` (which follows the route's
+  progress through :class:`RemainingTime`), :class:`OracleTrigger`.
 
 Examples
 --------
@@ -30,6 +32,7 @@ Examples
 (True, True)
 """
 
+from ltlsyn.execution.apriori import a_priori_period, held_input_rate
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import (
     ConstantDelay,
@@ -49,6 +52,7 @@ from ltlsyn.execution.lyapunov import (
 from ltlsyn.execution.route_triggers import (
     DynamicDeltaTrigger,
     OracleTrigger,
+    RemainingTime,
     SegmentBounds,
     route_trigger,
 )
@@ -109,6 +113,9 @@ __all__ = [
     "SAMPLE_KINDS",
     "HandoverKind",
     "SegmentBounds",
+    "RemainingTime",
+    "a_priori_period",
+    "held_input_rate",
     "DynamicDeltaTrigger",
     "OracleTrigger",
     "route_trigger",

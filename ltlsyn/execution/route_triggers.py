@@ -13,12 +13,15 @@ docs/route_laws.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from abstraction.dynamics.laws import Law
 from abstraction.dynamics.systems import Dynamics
+from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import SimulationError, TriggerError
 from ltlsyn.execution.lyapunov import HorizonGain
 from ltlsyn.execution.trigger_design import TriggerDesign, kappa_trigger, state_difference_trigger
@@ -31,6 +34,8 @@ _STATE = StateCoordinates()
 __all__ = [
     "SAFETY",
     "SegmentBounds",
+    "RemainingTime",
+    "remaining_table",
     "DynamicDeltaTrigger",
     "OracleTrigger",
     "route_trigger",
@@ -76,6 +81,75 @@ class SegmentBounds:
         return (1.0 - SAFETY) * self.eps / self.amplification - self.restart_offset
 
 
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RemainingTime:
+    """What the event generator knows of the reference's progress: a bound on its time left.
+
+    ``table[c]`` bounds the reference's time to the hand-over while ``x_e``'s tube
+    point is in cell ``c`` and ``‖e‖ ≤ ε'``: the largest remaining time bound
+    (Habets–van Schuppen's, summed along the rest of the route) over the route
+    cells within ``ε'`` of ``c`` (docs/route_laws.md §7).  At each sample the
+    generator takes ``R_k = min(R_{k−1} − (t_k − t_{k−1}), table[c(x_k)])`` and
+    uses ``R_k − (s − t_k)`` until the next: a bound that never rises, which is
+    what the dynamic trigger's proof needs.
+
+    Parameters
+    ----------
+    table : mapping of int to float
+        Cell → time bound; cells not in it give no information.
+    locate : callable
+        ``x → `` the cell of its tube point.
+    start, total : float
+        The segment's start ``t_s`` and time bound ``T``.
+    """
+
+    table: Mapping[int, float]
+    locate: Callable[[np.ndarray], int]
+    start: float
+    total: float
+    _memory: list[float] = field(default_factory=list, repr=False)
+
+    def at_sample(self, t: float, x: np.ndarray) -> float:
+        """``R_k`` for a sample ``x`` at ``t`` (and remember it)."""
+        if self._memory:
+            last_t, last_bound = self._memory
+        else:
+            last_t, last_bound = self.start, self.total
+        bound = min(last_bound - (t - last_t), self.table.get(int(self.locate(x)), math.inf))
+        self._memory[:] = [t, bound]
+        return bound
+
+
+def remaining_table(
+    part: Partition, path: Sequence[int], times: np.ndarray, region: Any, radius: float
+) -> dict[int, float]:
+    """Per region cell: the largest time left over the path cells that may be within ``radius``.
+
+    ``path`` is the reference's route from its start, ``times`` the cells' time
+    bounds.  A path cell ``r`` counts for ``c`` when the centroids are within
+    ``radius + ρ_c + ρ_r`` (``ρ`` the circumradius about the centroid), which every
+    ``r`` with ``dist(r, c) ≤ radius`` meets; its time left is the sum of the time
+    bounds from ``r`` on.  Cells no path cell reaches are left out.
+    """
+    left = np.cumsum(np.asarray(times, dtype=float)[::-1])[::-1]
+    cells = np.asarray(region, dtype=np.int64)
+    route = np.asarray(path, dtype=np.int64)
+    pts, simp = part.points, part.simplices
+
+    def centre_radius(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        corners = pts[simp[ids]]
+        centres = corners.mean(axis=1)
+        return centres, np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
+
+    m_c, rho_c = centre_radius(cells)
+    m_r, rho_r = centre_radius(route)
+    dist = np.linalg.norm(m_c[:, None, :] - m_r[None, :, :], axis=2)
+    near = dist <= radius + rho_c[:, None] + rho_r[None, :] + 1e-12
+    near |= cells[:, None] == route[None, :]
+    worst = np.where(near, left[None, :], -np.inf).max(axis=1)
+    return {int(c): float(w) for c, w in zip(cells, worst, strict=True) if np.isfinite(w)}
+
+
 def delta_norm(
     dyn: Dynamics, law: Law, coords: TubeCoordinates, u_k: np.ndarray, s: float, y: np.ndarray
 ) -> float:
@@ -113,11 +187,15 @@ class DynamicDeltaTrigger:
         simulator's state).
     gain : float
         ``κ`` (1/s).
+    remaining : RemainingTime, optional
+        When given, ``T_rem`` is ``min(t_s + T − s, R_k − (s − t_k))``: the excess
+        grows as the route is left behind faster than its time bound assumed.
     """
 
     bounds: SegmentBounds
     n: int
     gain: float = 2.0
+    remaining: RemainingTime | None = None
     name: str = "dynamic_delta"
 
     @property
@@ -148,9 +226,15 @@ class DynamicDeltaTrigger:
         else:
             reserve = b.budget / (2.0 * b.time_bound)
             plain = b.amplification <= 1.0
+            t_k = float(t)
+            left = (
+                self.remaining.at_sample(t_k, np.asarray(x, dtype=float))
+                if self.remaining is not None
+                else math.inf
+            )
 
             def theta(s: float, z: np.ndarray) -> float:
-                rest = max(end - s, 0.0)
+                rest = max(min(end - s, left - (s - t_k)), 0.0)
                 used = float(z[2 * n]) - b.restart_offset if plain else float(z[2 * n + 1])
                 return reserve + kappa * (b.budget - used - reserve * rest)
 
@@ -253,6 +337,8 @@ def route_trigger(
     dyn: Dynamics,
     law: Law,
     coords: TubeCoordinates,
+    *,
+    remaining: RemainingTime | None = None,
 ) -> Trigger:
     """The trigger of ``design`` for one segment (see the module docstring).
 
@@ -277,7 +363,7 @@ def route_trigger(
     if kind is TriggerKind.ORACLE:
         return OracleTrigger(bounds=bounds, n=n)
     if kind is TriggerKind.DYNAMIC_DELTA:
-        return DynamicDeltaTrigger(bounds=bounds, n=n)
+        return DynamicDeltaTrigger(bounds=bounds, n=n, remaining=remaining)
     eps1 = budget / bounds.time_bound if bounds.time_bound > 0 else math.inf
     note = f"eps1 = budget {budget:.3g} / time bound {bounds.time_bound:.3g}"
     if bounds.log_norm < 0.0 and bounds.restart_offset <= (1 - SAFETY) * bounds.eps:

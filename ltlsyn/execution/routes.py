@@ -45,7 +45,14 @@ from ltlsyn.exceptions import SimulationError
 from ltlsyn.execution.apriori import a_priori_period, held_input_rate
 from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.engine import Engine, _Check
-from ltlsyn.execution.route_triggers import SegmentBounds, delta_norm, route_trigger
+from ltlsyn.execution.route_triggers import (
+    SAFETY,
+    RemainingTime,
+    SegmentBounds,
+    delta_norm,
+    remaining_table,
+    route_trigger,
+)
 from ltlsyn.execution.runs import HandoverKind, LegRecord, Run
 from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.trigger_design import TriggerDesign
@@ -73,6 +80,7 @@ class _Active:
     handover: Handover
     bounds: SegmentBounds
     a_priori_period: float | None
+    remaining: RemainingTime | None
 
 
 def _route_law(cert: RouteCertificate, dyn: Dynamics) -> Law:
@@ -148,6 +156,21 @@ class RouteEngine(Engine):
                 )
             )
         rate = self._rates[index]
+        handover = plan.handover(index)
+        remaining = None
+        if not handover.after_stay:
+            remaining = RemainingTime(
+                table=remaining_table(
+                    self.partition,
+                    [c for c, _ in legs],
+                    times,
+                    cert.region,
+                    (1.0 - SAFETY) * self.eps,
+                ),
+                locate=_locator(cert.law, self.coords),
+                start=t,
+                total=float(times.sum()),
+            )
         return _Active(
             segment=seg,
             cert=cert,
@@ -156,9 +179,10 @@ class RouteEngine(Engine):
             local=local,
             start_index=k,
             start_cell=start_cell,
-            handover=plan.handover(index),
+            handover=handover,
             bounds=bounds,
             a_priori_period=(None if rate is None else a_priori_period(rate, bounds)),
+            remaining=remaining,
         )
 
     def route_rhs(self, active: _Active) -> Callable[[float, np.ndarray], np.ndarray]:
@@ -247,34 +271,47 @@ class RouteEngine(Engine):
         for pos, index in enumerate(order):
             active = self.activate(plan, index, start_cell, offset, t)
             self.active_trigger = route_trigger(
-                self.design, active.bounds, self.dyn, active.law, self.coords
+                self.design,
+                active.bounds,
+                self.dyn,
+                active.law,
+                self.coords,
+                remaining=active.remaining,
             )
             if pos == 0:
                 description = self.active_trigger.describe()
             self.leg_start = True
-            self.take_sample(t, z[n : 2 * n], "initial" if pos == 0 else "switch", active.law)
             seg_start = t
             deadline = t + active.bounds.time_bound * (1 + 1e-9) + 1e-9
             last = pos == len(order) - 1
-            while True:
-                arrival = min((s.arrival for s in self.pending), default=math.inf)
-                checks = self.trigger_checks() + self.handover_checks(active)
-                t, z, kind = self.segment(
-                    t, z, min(deadline, arrival), checks, self.route_rhs(active)
-                )
-                if kind == "stop" and t >= arrival and arrival < deadline:
-                    due = [s for s in self.pending if s.arrival <= t]
-                    self.pending = [s for s in self.pending if s.arrival > t]
-                    for s in sorted(due, key=lambda s: s.index):
-                        self.apply(s)
-                    g = self.event_fn
-                    if not self.pending and g is not None and _trigger_due(g, t, z, n):
-                        self.take_sample(t, z[n : 2 * n], "late", active.law)
-                    continue
-                if kind == "trigger":
-                    self.take_sample(t, z[n : 2 * n], "trigger", active.law)
-                    continue
-                break
+            # a segment whose hand-over is already due when it starts applies no input:
+            # the event generator hands over at once and sends no sample for it
+            immediate = (
+                None if pos == 0 or last else _due_at_once(self.handover_checks(active), t, z)
+            )
+            if immediate is not None:
+                kind = immediate
+            else:
+                self.take_sample(t, z[n : 2 * n], "initial" if pos == 0 else "switch", active.law)
+                while True:
+                    arrival = min((s.arrival for s in self.pending), default=math.inf)
+                    checks = self.trigger_checks() + self.handover_checks(active)
+                    t, z, kind = self.segment(
+                        t, z, min(deadline, arrival), checks, self.route_rhs(active)
+                    )
+                    if kind == "stop" and t >= arrival and arrival < deadline:
+                        due = [s for s in self.pending if s.arrival <= t]
+                        self.pending = [s for s in self.pending if s.arrival > t]
+                        for s in sorted(due, key=lambda s: s.index):
+                            self.apply(s)
+                        g = self.event_fn
+                        if not self.pending and g is not None and _trigger_due(g, t, z, n):
+                            self.take_sample(t, z[n : 2 * n], "late", active.law)
+                        continue
+                    if kind == "trigger":
+                        self.take_sample(t, z[n : 2 * n], "trigger", active.law)
+                        continue
+                    break
             if kind == "stop":
                 if not active.handover.after_stay:
                     raise SimulationError(
@@ -317,6 +354,21 @@ class RouteEngine(Engine):
             x_new, offset = _restart(part, self.coords, self.dyn, start_cell, z[n : 2 * n])
             z = np.concatenate((x_new, z[n : 2 * n], [offset, 0.0]))
         return self._result(description, self.eps)
+
+
+def _locator(point_law: PiecewiseAffineLaw, coords: TubeCoordinates) -> Callable[[np.ndarray], int]:
+    def locate(x: np.ndarray) -> int:
+        return int(point_law.cell_of(coords.map(x)))
+
+    return locate
+
+
+def _due_at_once(checks: Sequence[_Check], t: float, z: np.ndarray) -> str | None:
+    """The kind of the first hand-over check that already holds at ``(t, z)``, if any."""
+    for check in checks:
+        if check.value(t, z) * check.direction >= 0.0:
+            return check.kind
+    return None
 
 
 def _batch(

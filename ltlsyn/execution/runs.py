@@ -319,7 +319,10 @@ class Run:
             return None
         if not math.isfinite(h):
             return len(self.legs) - 1
-        return sum(max(1, math.ceil((leg.end - leg.start) / h - 1e-12)) for leg in self.legs) - 1
+        # a sample at each leg's start (none for a leg that hands over at once), then
+        # one per period
+        per_leg = (math.ceil((leg.end - leg.start) / h - 1e-12) for leg in self.legs)
+        return sum(max(1 if i == 0 else 0, k) for i, k in enumerate(per_leg)) - 1
 
     @property
     def final_state(self) -> np.ndarray:

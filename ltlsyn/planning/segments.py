@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from abstraction.certify.routes import RouteCertificate, halo_cells
+from abstraction.certify.route_geometry import halo_cells
+from abstraction.certify.routes import RouteCertificate
 from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import PlanError
 from ltlsyn.planning.plans import Plan, Step

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -272,3 +272,80 @@ def test_route_options_are_validated(field, value, message):
     kwargs = {"halo_radius": 0.1, field: value}
     with pytest.raises(LawError, match=message):
         RouteOptions(**kwargs)
+
+
+# ------------------------------------------------------------- exit-time bounds
+
+
+def test_exit_time_bound_is_attained_when_speed_grows_along_the_flow():
+    """``ẋ = a + (b − a) x`` from the opposite vertex: the exit takes exactly ``h / L(a, b)``."""
+    from abstraction.certify.route_geometry import exit_time_bounds
+
+    a, b = 0.05, 1.3
+    # triangle v0 = (0, 0), v1 = (1, -1), v2 = (1, 1); facet 0 (v1 v2) is x = 1, h = 1
+    verts = np.array([[0.0, 0.0], [1.0, -1.0], [1.0, 1.0]])
+    normals = np.array([[[1.0, 0.0], [-1.0, -1.0], [-1.0, 1.0]]]) / np.array(
+        [[[1.0], [np.sqrt(2)], [np.sqrt(2)]]]
+    )
+    velocity = np.array([[[a + (b - a) * v[0], 0.0] for v in verts]])
+    bound = float(exit_time_bounds(normals, velocity, np.array([0]), np.array([1.0]))[0])
+
+    def crossed(t, x):
+        return x[0] - 1.0
+
+    crossed.terminal = True
+    sol = solve_ivp(
+        lambda t, x: [a + (b - a) * x[0], 0.0],
+        (0, 100),
+        [0.0, 0.0],
+        events=crossed,
+        rtol=1e-12,
+        atol=1e-14,
+    )
+    assert sol.t_events[0][0] == pytest.approx(bound, rel=1e-9)
+    assert bound < 1.0 / min(a, b)  # Habets–van Schuppen's h / min speed
+
+
+@settings(max_examples=60)
+@given(
+    st.lists(st.floats(0.05, 2.0), min_size=3, max_size=3),
+    st.floats(0.0, 0.9),
+    st.integers(0, 2**16),
+)
+def test_exit_time_bound_bounds_every_start(speeds, drift, seed):
+    """Affine fields with outward speeds ``speeds`` at the vertices: every start exits in time."""
+    from abstraction.certify.route_geometry import exit_time_bounds
+
+    verts = np.array([[0.0, 0.0], [1.0, -1.0], [1.0, 1.0]])
+    # ẋ = s(x, y) > 0 with s affine, and ẏ = −d y s pulling towards y = 0: |y| shrinks
+    # while x grows, so the flow stays in the triangle until it crosses x = 1
+    M = np.column_stack([verts, np.ones(3)])
+    coef = np.linalg.solve(M, np.asarray(speeds))  # s(x, y) = coef · (x, y, 1)
+
+    def field(x):
+        s = coef @ np.r_[x, 1.0]
+        return np.array([s, -drift * x[1] * s])
+
+    velocity = np.array([[field(v) for v in verts]])
+    normals = np.array([[[1.0, 0.0], [-1.0, -1.0], [-1.0, 1.0]]]) / np.array(
+        [[[1.0], [np.sqrt(2)], [np.sqrt(2)]]]
+    )
+    bound = float(exit_time_bounds(normals, velocity, np.array([0]), np.array([1.0]))[0])
+    rng = np.random.default_rng(seed)
+    lam = rng.dirichlet(np.ones(3), size=4)
+
+    def crossed(t, x):
+        return x[0] - 1.0
+
+    crossed.terminal = True
+    for x0 in np.vstack([verts[:1], lam @ verts]):
+        sol = solve_ivp(
+            lambda t, x: field(x),
+            (0, 2 * bound),
+            x0,
+            events=crossed,
+            rtol=1e-10,
+            atol=1e-12,
+        )
+        assert sol.t_events[0].size, x0
+        assert sol.t_events[0][0] <= bound * (1 + 1e-8)

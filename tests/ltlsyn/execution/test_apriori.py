@@ -156,5 +156,6 @@ def test_periodic_run_at_the_a_priori_period_keeps_the_tube(tmp_path):
     assert all(leg.a_priori_period >= h * (1 - 1e-12) for leg in periodic.legs)
     assert periodic.tube_error <= problem.eps
     # each leg restarts sampling at its switch: the count the run reports
-    expected = sum(max(1, math.ceil((leg.end - leg.start) / h - 1e-12)) for leg in run.legs) - 1
+    per_leg = [math.ceil((leg.end - leg.start) / h - 1e-12) for leg in run.legs]
+    expected = sum(max(1 if i == 0 else 0, k) for i, k in enumerate(per_leg)) - 1
     assert run.a_priori_events == expected

@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ltlsyn
 from ltlsyn.exceptions import ModelError, SimulationError, TriggerError
@@ -20,6 +22,7 @@ from ltlsyn.execution import (
     DeltaTrigger,
     DynamicDeltaTrigger,
     OracleTrigger,
+    RemainingTime,
     SegmentBounds,
     TriggerDesign,
     route_trigger,
@@ -123,8 +126,18 @@ def _augmented(run, t):
     raise AssertionError(f"t = {t} outside the run")
 
 
-def test_the_generators_bound_bounds_the_error_and_stays_below_the_tube(affine_run):
-    problem, cut, run = affine_run
+@pytest.fixture(scope="module")
+def patrol_run():
+    problem, cut = model_segments("patrol_rooms")
+    _, run = run_segments(problem, cut, TriggerKind.DYNAMIC_DELTA)
+    return problem, cut, run
+
+
+@pytest.mark.parametrize("which", ["affine_run", "patrol_run"])
+def test_the_generators_bound_bounds_the_error_and_stays_below_the_tube(which, request):
+    """Contracting laws (reach_avoid_affine) and neutral ones with the budget rule and
+    the route's progress (patrol_rooms)."""
+    problem, cut, run = request.getfixturevalue(which)
     n = problem.dyn.n
     cmap = coordinates_for(problem.dyn).map
     top = (1 - SAFETY) * problem.eps
@@ -139,6 +152,53 @@ def test_the_generators_bound_bounds_the_error_and_stays_below_the_tube(affine_r
             checked += 1
     assert checked > 100
     assert run.tube_error <= problem.eps
+
+
+@settings(max_examples=200)
+@given(
+    st.dictionaries(st.integers(0, 5), st.floats(0.0, 10.0), max_size=6),
+    st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 7)), min_size=1, max_size=12),
+    st.floats(0.1, 10.0),
+)
+def test_the_remaining_time_never_rises(table, steps, total):
+    """``R_k ≤ R_{k−1} − (t_k − t_{k−1})`` and ``R_k ≤ table[c_k]``: what Claim 7b needs."""
+    cells = iter([])
+    remaining = RemainingTime(table=table, locate=lambda x: next(cells), start=0.0, total=total)
+    t, last_t, last = 0.0, 0.0, total
+    for gap, cell in steps:
+        t += gap
+        cells = iter([cell])
+        bound = remaining.at_sample(t, np.zeros(2))
+        assert bound <= last - (t - last_t) + 1e-12
+        assert bound <= table.get(cell, math.inf)
+        last_t, last = t, bound
+
+
+def test_the_remaining_table_covers_every_route_cell_within_the_radius(patrol_run):
+    """Brute force: a route cell with a point within ε' of a region cell counts for it."""
+    from abstraction.geometry.polytopes import simplex_distance
+    from ltlsyn.execution.route_triggers import remaining_table
+
+    problem, cut, _ = patrol_run
+    part = cut.partition
+    radius = (1 - SAFETY) * problem.eps
+    rng = np.random.default_rng(7)
+    checked = 0
+    for seg in cut.segments[:8]:
+        cert = seg.certificate
+        route = list(seg.route)
+        times = np.where(np.isfinite(cert.time_bounds), cert.time_bounds, 0.0)
+        table = remaining_table(part, route, times, cert.region, radius)
+        left = np.cumsum(times[::-1])[::-1]
+        for c in cert.region:
+            Vc = part.points[part.simplices[c]]
+            for k, r in enumerate(route):
+                Vr = part.points[part.simplices[r]]
+                pts = np.vstack([Vr, rng.dirichlet(np.ones(len(Vr)), 20) @ Vr])
+                if min(simplex_distance(Vc, p) for p in pts) <= radius:
+                    assert table[int(c)] >= left[k] - 1e-12, (seg.index, c, r)
+                    checked += 1
+    assert checked > 100
 
 
 def test_the_oracle_hands_over_when_its_reference_crosses(affine_run):

@@ -139,7 +139,12 @@ def test_segments_switch_laws_only_at_their_boundaries(routed):
     assert [leg.segment for leg in run.legs] == [
         s.index for s in cut.unroll(problem.simulation.laps)
     ]
-    assert run.sample_kinds.count("switch") == len(run.legs) - 1
+    # one forced sample where each later segment starts, except a segment whose
+    # hand-over is due the moment it starts (it applies no input: no sample)
+    kinds = np.array(run.sample_kinds)
+    switches = np.asarray(run.sample_times)[kinds == "switch"]
+    starts = [leg.start for leg in run.legs[1:] if leg.end > leg.start]
+    assert switches == pytest.approx(starts, abs=1e-12)
     assert all(isinstance(leg.handover, HandoverKind) for leg in run.legs)
     assert run.legs[-1].handover is HandoverKind.END
 
