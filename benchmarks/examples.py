@@ -27,6 +27,7 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
+from ltlsyn.execution.apriori import a_priori_events
 from ltlsyn.io.convert import problem_from_model
 from ltlsyn.io.model import load_model
 from ltlsyn.io.output import OutputDir
@@ -72,8 +73,12 @@ def run_one(path: Path, laws: str, trigger: str) -> tuple[dict, object]:
         "switch_events": run.sample_kinds.count("switch") if run else None,
         "periodic_events": base.events if base else None,
         "events_over_periodic": base.ratio if base else None,
-        "a_priori_events": run.a_priori_events if run else None,
-        "a_priori_period": run.a_priori_period if run else None,
+        "a_priori_events": (
+            a_priori_events(run.legs, sol.a_priori_period)
+            if run and sol.a_priori_period is not None
+            else None
+        ),
+        "a_priori_period": sol.a_priori_period,
         "tube_error": run.tube_error if run else None,
         "tube_radius": problem.eps,
         "min_inter_event": run.min_interval if run else None,

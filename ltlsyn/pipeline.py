@@ -44,6 +44,7 @@ from abstraction.geometry.polytopes import Polytope
 from abstraction.partition.construction import build_partition
 from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import ResourceLimitError, SimulationError
+from ltlsyn.execution.apriori import a_priori_period, segment_sampling
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
 from ltlsyn.execution.lyapunov import LyapunovConstants
@@ -317,6 +318,10 @@ class Solution:
     verification : Verification or None
     baseline : PeriodicBaseline or None
         Periodic sampling with the same tube error, for comparison.
+    a_priori_period : float or None
+        The sampling period the route laws' bounds prove to keep the tube, before
+        any run (:func:`~ltlsyn.execution.apriori.a_priori_period`); None without
+        route laws, with delays, or for systems without a rate bound.
     timings : dict
         Seconds per stage.
     """
@@ -330,6 +335,7 @@ class Solution:
     run: Run | None = None
     verification: Verification | None = None
     baseline: PeriodicBaseline | None = None
+    a_priori_period: float | None = None
     timings: dict[str, float] = field(default_factory=dict)
 
 
@@ -374,6 +380,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
 
     aut = stage("automaton", lambda: robust_automaton(problem))
     abstraction = planning = segments = None
+    a_priori: float | None = None
     lap_start = None
     if problem.feedback is None:
         from ltlsyn.planning.stage import plan_problem
@@ -393,6 +400,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         plan = planning.plan
         if problem.planner.laws is LawKind.ROUTE:
             segments = stage("laws", lambda: route_laws(problem, abstraction, plan))
+            a_priori = _a_priori_period(problem, segments)
 
         def rerun(trig: Any = None, options: SimulationOptions | None = None) -> Run:
             return execute(
@@ -436,8 +444,30 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         run=run,
         verification=verification,
         baseline=base,
+        a_priori_period=a_priori,
         timings=timings,
     )
+
+
+def _a_priori_period(problem: Problem, segments: SegmentedPlan) -> float | None:
+    """The period the segments' bounds prove for periodic sampling (None with delays).
+
+    With transmission delays the held input of the previous sample acts longer
+    than the period, which docs/route_laws.md §8 does not cover.
+    """
+    if _delays(problem) is not None:
+        return None
+    design = trigger_design(problem)
+    sampling = segment_sampling(
+        segments,
+        problem.dyn,
+        eps=float(problem.eps),
+        laps=problem.simulation.laps,
+        lo=design.lo,
+        hi=design.hi,
+        stay_time=_options(problem).self_loop_time,
+    )
+    return None if sampling is None else a_priori_period(sampling, float(problem.eps))
 
 
 def _last_lap_start(

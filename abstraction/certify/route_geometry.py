@@ -104,7 +104,8 @@ def exit_time_bounds(
     a = np.take_along_axis(s, exits[:, None], axis=1)[:, 0]
     b = np.where(np.arange(k)[None, :] == exits[:, None], np.inf, s).min(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = a / b
-        mean = np.where(np.abs(ratio - 1.0) < 1e-9, 0.5 * (a + b), (a - b) / np.log(ratio))
+        r = a / b - 1.0
+        # L(a, b) = b r / log1p(r): no cancellation when a is close to b
+        mean = np.where(np.abs(r) < 1e-12, 0.5 * (a + b), b * r / np.log1p(r))
         out = np.asarray(heights, dtype=float) / mean
     return np.where((facets >= 0) & (a > 0) & (b > 0), out, np.inf)

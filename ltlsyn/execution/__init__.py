@@ -12,7 +12,7 @@
   (:func:`delay_bound`);
 * simulation — :func:`simulate` (one law) and :func:`simulate_plan` (a plan's
   laws), returning a :class:`Run`; :func:`periodic_baseline` for the comparison,
-  and :func:`a_priori_period` for the period a route segment's bounds prove;
+  and :func:`a_priori_period` for the period a segmented plan's bounds prove;
 * route segments (docs/route_laws.md) — :func:`simulate_route` runs a
   :class:`~ltlsyn.planning.SegmentedPlan` with one reference per segment and its
   route law, under :func:`route_trigger`'s triggers: the paper's static ones with the
@@ -32,7 +32,12 @@ Examples
 (True, True)
 """
 
-from ltlsyn.execution.apriori import a_priori_period, held_input_rate
+from ltlsyn.execution.apriori import (
+    SegmentSampling,
+    a_priori_period,
+    held_input_rate,
+    segment_sampling,
+)
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import (
     ConstantDelay,
@@ -116,6 +121,8 @@ __all__ = [
     "RemainingTime",
     "a_priori_period",
     "held_input_rate",
+    "segment_sampling",
+    "SegmentSampling",
     "DynamicDeltaTrigger",
     "OracleTrigger",
     "route_trigger",

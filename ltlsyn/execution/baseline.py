@@ -82,8 +82,11 @@ def periodic_baseline(
     solver tolerance): the bracket is found and narrowed with it, and only the
     answer is simulated by ``rerun``.  If that run does not keep the tube, the
     period steps down by factors ``1 + rel_tol`` (``rerun`` each time) until one
-    does (at most 4 times; then the search is redone with ``rerun``).  The reported
-    period, count and tube error are always ``rerun``'s.
+    does, and ``(1 + rel_tol)`` times the answer is simulated by ``rerun`` too: if it
+    keeps the tube after all, the period steps up (at most 4 times each way; then
+    the search is redone with ``rerun``).  So both sides of the reported boundary
+    are full-tolerance runs, and the reported period, count and tube error are
+    ``rerun``'s.
 
     Raises
     ------
@@ -136,6 +139,14 @@ def periodic_baseline(
                 found = trial
                 break
             lo /= 1.0 + rel_tol
+        climbed = 0
+        while found is not None and climbed < 4:  # the boundary's failing side, at full tolerance
+            trial, err = attempt(lo * (1.0 + rel_tol), rerun, "full")
+            if err > target:
+                break
+            lo, found, climbed = lo * (1.0 + rel_tol), trial, climbed + 1
+        if found is not None and climbed == 4:
+            found = None  # the screen erred low all along: search again with full runs
         if found is None:  # the screening runs misled the search: search with full runs
             lo, found = _boundary(
                 lambda p: attempt(p, rerun, "full"),

@@ -42,7 +42,6 @@ from abstraction.dynamics.piecewise import PiecewiseAffineLaw
 from abstraction.dynamics.systems import Dynamics, Unicycle
 from abstraction.geometry.polytopes import simplex_distance
 from ltlsyn.exceptions import SimulationError
-from ltlsyn.execution.apriori import a_priori_period, held_input_rate
 from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.engine import Engine, _Check
 from ltlsyn.execution.route_triggers import (
@@ -63,7 +62,7 @@ from ltlsyn.execution.tube import TubeCoordinates, coordinates_for
 from ltlsyn.options import TriggerKind
 from ltlsyn.planning.segments import Handover, Segment, SegmentedPlan
 
-__all__ = ["RouteEngine", "simulate_route", "segments_of"]
+__all__ = ["RouteEngine", "simulate_route", "segments_of", "segment_legs"]
 
 
 @dataclass
@@ -79,7 +78,6 @@ class _Active:
     start_cell: int
     handover: Handover
     bounds: SegmentBounds
-    a_priori_period: float | None
     remaining: RemainingTime | None
 
 
@@ -109,7 +107,6 @@ class RouteEngine(Engine):
         super().__init__(dyn, design, delays, coords, opts)
         self.design, self.eps, self.partition = design, float(eps), partition
         self._laws: dict[int, Law] = {}
-        self._rates: dict[int, float | None] = {}
 
     # -- per segment -----------------------------------------------------------
     def activate(
@@ -118,19 +115,8 @@ class RouteEngine(Engine):
         """Prepare segment ``index`` started with the reference in ``start_cell``."""
         seg = plan.segments[index]
         cert = seg.certificate
-        route = seg.route
         local = {int(c): float(m) for c, m in zip(cert.region, cert.local_log_norms, strict=True)}
-        feeders = [c for c, _ in cert.feeders]
-        if start_cell in feeders:  # the reference joins the route from a feeder
-            f = feeders.index(start_cell)
-            k = cert.feeder_entries[f]
-            head = [(start_cell, float(cert.feeder_time_bounds[f]))]
-        else:
-            k = route.index(start_cell)
-            head = []
-        stay = self.opts.self_loop_time if seg.stays else 0.0
-        times = np.where(np.isfinite(cert.time_bounds[k:]), cert.time_bounds[k:], stay)
-        legs = head + list(zip(route[k:], times.tolist(), strict=True))
+        k, legs = segment_legs(seg, start_cell, self.opts.self_loop_time)
         times = np.array([T for _, T in legs])
         growth = sum(max(local[c], 0.0) * T for c, T in legs)
         bounds = SegmentBounds(
@@ -143,19 +129,6 @@ class RouteEngine(Engine):
         )
         if index not in self._laws:
             self._laws[index] = _route_law(cert, self.dyn)
-            lo, hi = self.design.lo, self.design.hi
-            self._rates[index] = (
-                None
-                if lo is None or hi is None
-                else held_input_rate(
-                    self.dyn,
-                    self._laws[index],
-                    lo=np.asarray(lo, dtype=float) - self.eps,
-                    hi=np.asarray(hi, dtype=float) + self.eps,
-                    cells=cert.region,
-                )
-            )
-        rate = self._rates[index]
         handover = plan.handover(index)
         remaining = None
         if not handover.after_stay:
@@ -181,7 +154,6 @@ class RouteEngine(Engine):
             start_cell=start_cell,
             handover=handover,
             bounds=bounds,
-            a_priori_period=(None if rate is None else a_priori_period(rate, bounds)),
             remaining=remaining,
         )
 
@@ -346,7 +318,6 @@ class RouteEngine(Engine):
                     restart_offset=active.bounds.restart_offset,
                     handover=HandoverKind.END if last else HandoverKind(kind),
                     reference_cell=ref_cell,
-                    a_priori_period=active.a_priori_period,
                 )
             )
             if last:
@@ -354,6 +325,29 @@ class RouteEngine(Engine):
             x_new, offset = _restart(part, self.coords, self.dyn, start_cell, z[n : 2 * n])
             z = np.concatenate((x_new, z[n : 2 * n], [offset, 0.0]))
         return self._result(description, self.eps)
+
+
+def segment_legs(
+    seg: Segment, start_cell: int, stay_time: float
+) -> tuple[int, list[tuple[int, float]]]:
+    """The cells a segment's reference passes from ``start_cell``, with their time bounds.
+
+    Returns the route index the reference joins at and ``[(cell, T_cell), …]``: a
+    feeder start first leads onto the route; a staying last cell counts
+    ``stay_time`` (0 for a segment that does not stay).
+    """
+    cert, route = seg.certificate, seg.route
+    feeders = [c for c, _ in cert.feeders]
+    if start_cell in feeders:  # the reference joins the route from a feeder
+        f = feeders.index(start_cell)
+        k = cert.feeder_entries[f]
+        head = [(start_cell, float(cert.feeder_time_bounds[f]))]
+    else:
+        k = route.index(start_cell)
+        head = []
+    stay = stay_time if seg.stays else 0.0
+    times = np.where(np.isfinite(cert.time_bounds[k:]), cert.time_bounds[k:], stay)
+    return k, head + list(zip(route[k:], times.tolist(), strict=True))
 
 
 def _locator(point_law: PiecewiseAffineLaw, coords: TubeCoordinates) -> Callable[[np.ndarray], int]:

@@ -140,9 +140,6 @@ class LegRecord:
         For a segment: how it ended.
     reference_cell : int or None
         For a segment: the cell the reference was in when it ended.
-    a_priori_period : float or None
-        For a segment: the sampling period its law's bounds prove to keep the tube
-        (:func:`~ltlsyn.execution.apriori.a_priori_period`); None where no bound is derived.
     """
 
     index: int
@@ -159,7 +156,6 @@ class LegRecord:
     restart_offset: float = 0.0
     handover: HandoverKind | None = None
     reference_cell: int | None = None
-    a_priori_period: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -296,33 +292,6 @@ class Run:
     def tube_error(self) -> float:
         """``sup_t ‖φ(x(t)) − φ(x_e(t))‖`` over :attr:`times`."""
         return float(self.tube_errors.max()) if self.tube_errors.size else 0.0
-
-    @property
-    def a_priori_period(self) -> float | None:
-        """The least of the legs' a priori periods (:attr:`LegRecord.a_priori_period`).
-
-        Periodic sampling at this period, restarted at each law switch, provably
-        keeps the tube on this run's segments.  None unless every leg has one.
-        """
-        periods = [leg.a_priori_period for leg in self.legs]
-        if not periods or any(p is None for p in periods):
-            return None
-        return float(min(p for p in periods if p is not None))
-
-    @property
-    def a_priori_events(self) -> int | None:
-        """Events (initial sample excluded) of that periodic sampling over this run's legs."""
-        h = self.a_priori_period
-        if h is None:
-            return None
-        if h <= 0.0:
-            return None
-        if not math.isfinite(h):
-            return len(self.legs) - 1
-        # a sample at each leg's start (none for a leg that hands over at once), then
-        # one per period
-        per_leg = (math.ceil((leg.end - leg.start) / h - 1e-12) for leg in self.legs)
-        return sum(max(1 if i == 0 else 0, k) for i, k in enumerate(per_leg)) - 1
 
     @property
     def final_state(self) -> np.ndarray:

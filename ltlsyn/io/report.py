@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from abstraction.certify.fts import fts_to_dot
+from ltlsyn.execution.apriori import a_priori_events
 from ltlsyn.io.export import planning_files
 from ltlsyn.io.output import OutputDir
 from ltlsyn.pipeline import Solution
@@ -112,6 +113,7 @@ def build_report(solution: Solution) -> dict[str, Any]:
     if run is not None:
         ver = solution.verification
         base = solution.baseline
+        h = solution.a_priori_period
         out["simulation"] = {
             "trigger": run.trigger,
             "horizon": _num(run.duration),
@@ -135,8 +137,8 @@ def build_report(solution: Solution) -> dict[str, Any]:
             "periodic_runs": (
                 {"full_tolerance": base.evaluations, "screening": base.screening} if base else None
             ),
-            "a_priori_period": _num(run.a_priori_period) if run.a_priori_period else None,
-            "a_priori_events": run.a_priori_events,
+            "a_priori_period": _num(h) if h is not None else None,
+            "a_priori_events": a_priori_events(run.legs, h) if h is not None else None,
         }
         if solution.segments is not None:
             out["laws"] = _laws(solution)

@@ -277,8 +277,12 @@ def test_route_options_are_validated(field, value, message):
 # ------------------------------------------------------------- exit-time bounds
 
 
-def test_exit_time_bound_is_attained_when_speed_grows_along_the_flow():
-    """``ẋ = a + (b − a) x`` from the opposite vertex: the exit takes exactly ``h / L(a, b)``."""
+@pytest.mark.parametrize("j", [0, 1, 2])
+def test_exit_time_bound_is_attained_when_speed_grows_along_the_flow(j):
+    """``ẋ = a + (b − a) x`` from the opposite vertex: the exit takes exactly ``h / L(a, b)``.
+
+    The triangle's vertices are rolled so that the exit facet is facet ``j``.
+    """
     from abstraction.certify.route_geometry import exit_time_bounds
 
     a, b = 0.05, 1.3
@@ -288,7 +292,10 @@ def test_exit_time_bound_is_attained_when_speed_grows_along_the_flow():
         [[[1.0], [np.sqrt(2)], [np.sqrt(2)]]]
     )
     velocity = np.array([[[a + (b - a) * v[0], 0.0] for v in verts]])
-    bound = float(exit_time_bounds(normals, velocity, np.array([0]), np.array([1.0]))[0])
+    order = np.roll(np.arange(3), j)  # local vertex j is the old vertex 0
+    normals, velocity = normals[:, order], velocity[:, order]
+    assert np.allclose(verts[order][j], [0.0, 0.0])
+    bound = float(exit_time_bounds(normals, velocity, np.array([j]), np.array([1.0]))[0])
 
     def crossed(t, x):
         return x[0] - 1.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,8 +14,15 @@ from abstraction.dynamics import PiecewiseAffineLaw, single_integrator
 from abstraction.geometry import box
 from abstraction.partition import build_partition
 from ltlsyn.execution import PeriodicTrigger
-from ltlsyn.execution.apriori import a_priori_period, held_input_rate
-from ltlsyn.execution.route_triggers import SAFETY, SegmentBounds, delta_norm
+from ltlsyn.execution.apriori import (
+    SegmentSampling,
+    a_priori_events,
+    a_priori_period,
+    held_input_rate,
+    segment_offsets,
+    segment_sampling,
+)
+from ltlsyn.execution.route_triggers import SAFETY, delta_norm
 from ltlsyn.execution.routes import _route_law
 from ltlsyn.execution.tube import coordinates_for
 from ltlsyn.pipeline import trigger_design
@@ -43,31 +51,53 @@ kind = "dynamic_delta"
 """
 
 
-def _bounds(**kw):
-    base = dict(eps=1.0, restart_offset=0.0, time_bound=3.0, amplification=1.0, log_norm=0.5)
-    base.update(kw)
-    return SegmentBounds(start=0.0, **base)
+def _seg(rate=2.0, time_bound=3.0, amplification=1.0, contraction=0.0):
+    return SegmentSampling(
+        rate=rate, time_bound=time_bound, amplification=amplification, contraction=contraction
+    )
 
 
-@pytest.mark.parametrize("rate,budget_kw", [(2.0, {}), (0.3, {"restart_offset": 0.4}), (50.0, {})])
-def test_period_meets_its_equality(rate, budget_kw):
-    b = _bounds(**budget_kw)
-    h = a_priori_period(rate, b)
-    assert rate * h * (b.time_bound + h) / 2 == pytest.approx(b.budget, rel=1e-12)
+@pytest.mark.parametrize("rate,time_bound", [(2.0, 3.0), (0.3, 10.0), (50.0, 0.5)])
+def test_one_segment_period_meets_its_equality(rate, time_bound):
+    h = a_priori_period([_seg(rate, time_bound)], 0.1)
+    top = (1 - SAFETY) * 0.1
+    assert rate * h * (time_bound + h) / 2 == pytest.approx(top, rel=1e-5)
+    assert rate * h * (time_bound + h) / 2 <= top
 
 
-def test_contraction_gives_the_larger_period():
-    b = _bounds(log_norm=-2.0, time_bound=100.0)
-    top = (1 - SAFETY) * b.eps
-    assert a_priori_period(4.0, b) == pytest.approx(2.0 * top / 4.0)
-    # an offset above ε' voids the invariance argument: only the budget remains
-    late = _bounds(log_norm=-2.0, time_bound=100.0, restart_offset=1.5)
-    assert a_priori_period(4.0, late) == 0.0
+def test_offsets_accumulate_over_neutral_segments_and_reset_under_contraction():
+    neutral, contracting = _seg(), _seg(contraction=1.0)
+    h = 0.001
+    step = 2.0 * h * (3.0 + h) / 2
+    offsets = segment_offsets([neutral, neutral, contracting, neutral], h, 1.0)
+    assert offsets[:3] == pytest.approx([0.0, step, 2 * step])
+    # ‖e‖ ≤ max(η₀, c h / λ) under contraction: the offset does not grow
+    assert offsets[3] == pytest.approx(max(2 * step, 2.0 * h / 1.0))
+    assert offsets[4] == pytest.approx(offsets[3] + step)
+    # many neutral segments need a shorter period than one
+    assert a_priori_period([neutral] * 10, 1.0) < a_priori_period([neutral], 1.0)
 
 
-def test_rate_zero_and_no_budget():
-    assert a_priori_period(0.0, _bounds()) == math.inf
-    assert a_priori_period(1.0, _bounds(restart_offset=2.0)) == 0.0
+def test_contraction_allows_the_larger_period():
+    top = (1 - SAFETY) * 0.1
+    h = a_priori_period([_seg(rate=4.0, time_bound=100.0, contraction=2.0)], 0.1)
+    assert h == pytest.approx(2.0 * top / 4.0, rel=1e-5)
+
+
+def test_rate_zero_gives_no_limit():
+    assert a_priori_period([_seg(rate=0.0)], 0.1) == math.inf
+
+
+def test_a_priori_events_counts_a_sample_per_period_and_none_for_instant_legs():
+    legs = [
+        SimpleNamespace(start=0.0, end=1.0),
+        SimpleNamespace(start=1.0, end=1.0),  # hands over at once: no sample
+        SimpleNamespace(start=1.0, end=2.5),
+    ]
+    # samples at 0, 0.5 | — | 1.0, 1.5, 2.0: five, the first is not an event
+    assert a_priori_events(legs, 0.5) == 4
+    assert a_priori_events(legs, math.inf) == 1
+    assert a_priori_events(legs, 0.0) is None
 
 
 def test_rate_is_attained_by_a_linear_law():
@@ -134,28 +164,44 @@ def test_rate_bounds_held_input_trajectories(model):
     assert 0 < worst <= 1
 
 
-def test_periodic_run_at_the_a_priori_period_keeps_the_tube(tmp_path):
+def _tiny(tmp_path, extra=""):
     path = tmp_path / "tiny.toml"
-    path.write_text(TINY)
-    problem = ltlsyn.load_problem(path)
-    a = ltlsyn.abstract(problem)
-    plan = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem)).plan
-    segments = ltlsyn.route_laws(problem, a, plan)
-    run = ltlsyn.execute(problem, fts=a.fts, plan=plan, segments=segments)
-    h = run.a_priori_period
+    path.write_text(TINY + extra)
+    return ltlsyn.load_problem(path)
+
+
+def test_periodic_run_at_the_a_priori_period_keeps_the_tube(tmp_path):
+    """Claim 8b on a run: every restart offset within its bound, and the tube held."""
+    problem = _tiny(tmp_path)
+    sol = ltlsyn.solve(problem, baseline=False)
+    h = sol.a_priori_period
     assert h is not None and 0 < h < math.inf
     periodic = ltlsyn.execute(
         problem,
-        fts=a.fts,
-        plan=plan,
-        segments=segments,
+        fts=sol.abstraction.fts,
+        plan=sol.planning.plan,
+        segments=sol.segments,
         trigger=PeriodicTrigger(period=h, eps=problem.eps),
     )
-    # every segment the periodic run executed proves a period at least h (Claim 8b
-    # applies to that run), and the tube held
-    assert all(leg.a_priori_period >= h * (1 - 1e-12) for leg in periodic.legs)
+    design = trigger_design(problem)
+    sampling = segment_sampling(
+        sol.segments,
+        problem.dyn,
+        eps=problem.eps,
+        laps=problem.simulation.laps,
+        lo=design.lo,
+        hi=design.hi,
+        stay_time=5.0,
+    )
+    bounds = segment_offsets(sampling, h, problem.eps)
+    assert bounds is not None and len(periodic.legs) == len(sampling)
+    for leg, bound in zip(periodic.legs, bounds, strict=False):
+        assert leg.restart_offset <= bound + 1e-9
+    assert periodic.tube_error <= max(bounds)
     assert periodic.tube_error <= problem.eps
-    # each leg restarts sampling at its switch: the count the run reports
-    per_leg = [math.ceil((leg.end - leg.start) / h - 1e-12) for leg in run.legs]
-    expected = sum(max(1 if i == 0 else 0, k) for i, k in enumerate(per_leg)) - 1
-    assert run.a_priori_events == expected
+
+
+def test_no_a_priori_period_with_delays(tmp_path):
+    problem = _tiny(tmp_path, '[simulation]\ndelay = { kind = "constant", value = 0.01 }\n')
+    sol = ltlsyn.solve(problem, baseline=False)
+    assert sol.a_priori_period is None
