@@ -189,11 +189,15 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
     if sim["periodic_equivalent_events"] is not None:
         periodic = f" (periodic sampling needs {sim['periodic_equivalent_events']} for that tube)"
     say(f"  events          {sim['events']}{periodic}")
-    if sim.get("a_priori_period") is not None:
+    if sim.get("a_priori_events") is not None:
+        h = sim["a_priori_period"]
+        period = "any period" if h is None else f"period {h:.3g} s"
         say(
-            f"  a priori        period {sim['a_priori_period']:.3g} s proven by the laws' bounds: "
+            f"  a priori        {period} proven by the laws' bounds: "
             f"{sim['a_priori_events']} events"
         )
+    elif sim.get("a_priori_period") == 0:
+        say("  a priori        no sampling period is proven by the laws' bounds")
     if sim.get("more_than_periodic"):
         say(
             "  NOTE            the trigger sent MORE samples than periodic sampling with the "

@@ -53,7 +53,8 @@ def build_report(solution: Solution) -> dict[str, Any]:
     or null, ``simulation`` {``trigger``, ``horizon``, ``events``,
     ``min_inter_event``, ``mean_inter_event``, ``tube_error``, ``tube_radius``,
     ``tube_coordinates``, ``satisfied``, ``periodic_equivalent_events``,
-    ``a_priori_period`` (the period the route laws' bounds prove, docs/route_laws.md),
+    ``a_priori_period`` (the period the route laws' bounds prove, docs/route_laws.md;
+    null when none is derived or any period works, 0 when none is proven),
     ``a_priori_events``, …},
     ``monitor`` {``prefix``, ``cycle``, ``periodic_part``, ``crossings``},
     ``laws`` {``kind``, ``segments`` (each with its cells, why it ended, its time
