@@ -35,7 +35,7 @@ from abstraction.dynamics.laws import Law, UnicycleLaw
 from abstraction.dynamics.piecewise import PiecewiseAffineLaw
 from abstraction.dynamics.systems import Affine, Dynamics, Unicycle
 from ltlsyn.execution.route_triggers import SAFETY
-from ltlsyn.execution.routes import _route_law, segment_legs
+from ltlsyn.execution.routes import route_law, segment_legs
 from ltlsyn.planning.segments import SegmentedPlan
 
 __all__ = [
@@ -167,7 +167,7 @@ def segment_sampling(
     for pos, seg in enumerate(order):
         cert = seg.certificate
         if seg.index not in cache:
-            rate = held_input_rate(dyn, _route_law(cert, dyn), lo=lo_e, hi=hi_e, cells=cert.region)
+            rate = held_input_rate(dyn, route_law(cert, dyn), lo=lo_e, hi=hi_e, cells=cert.region)
             if rate is None:
                 return None
             local = {

@@ -241,10 +241,7 @@ class DynamicDeltaTrigger:
         def g(s: float, z: np.ndarray) -> float:
             return theta(s, z) - delta_norm(dyn, law, coordinates, u_k, s, z[n : 2 * n])
 
-        def batch(s: np.ndarray, zs: np.ndarray) -> np.ndarray:
-            return np.array([g(float(a), row) for a, row in zip(s, zs, strict=True)])
-
-        return EventFunction(g, batch, on_state=True)
+        return EventFunction.pointwise(g, on_state=True)
 
     def describe(self) -> str:
         """One line: kind and its regime."""
@@ -319,10 +316,7 @@ class OracleTrigger:
             gap = self.level(s) - math.sqrt(float(d @ d))
             return max(gap, slope - delta_norm(dyn, law, coordinates, u_k, s, z[n : 2 * n]))
 
-        def batch(s: np.ndarray, zs: np.ndarray) -> np.ndarray:
-            return np.array([g(float(a), row) for a, row in zip(s, zs, strict=True)])
-
-        return EventFunction(g, batch, on_state=True)
+        return EventFunction.pointwise(g, on_state=True)
 
     def describe(self) -> str:
         """One line: kind and its line."""

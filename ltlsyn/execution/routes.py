@@ -55,14 +55,12 @@ from ltlsyn.execution.route_triggers import (
 from ltlsyn.execution.runs import HandoverKind, LegRecord, Run
 from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.trigger_design import TriggerDesign
-from ltlsyn.execution.triggers import (
-    EventFunction,
-)
+from ltlsyn.execution.triggers import EventFunction, pointwise
 from ltlsyn.execution.tube import TubeCoordinates, coordinates_for
 from ltlsyn.options import TriggerKind
 from ltlsyn.planning.segments import Handover, Segment, SegmentedPlan
 
-__all__ = ["RouteEngine", "simulate_route", "segments_of", "segment_legs"]
+__all__ = ["RouteEngine", "simulate_route", "segments_of", "segment_legs", "route_law"]
 
 
 @dataclass
@@ -81,7 +79,8 @@ class _Active:
     remaining: RemainingTime | None
 
 
-def _route_law(cert: RouteCertificate, dyn: Dynamics) -> Law:
+def route_law(cert: RouteCertificate, dyn: Dynamics) -> Law:
+    """The law that executes ``cert`` (for a unicycle, through its look-ahead point)."""
     if isinstance(dyn, Unicycle):
         speeds = np.linalg.norm(cert.law.vertex_inputs, axis=1)
         return UnicycleLaw(
@@ -128,7 +127,7 @@ class RouteEngine(Engine):
             start=t,
         )
         if index not in self._laws:
-            self._laws[index] = _route_law(cert, self.dyn)
+            self._laws[index] = route_law(cert, self.dyn)
         handover = plan.handover(index)
         remaining = None
         if not handover.after_stay:
@@ -202,7 +201,7 @@ class RouteEngine(Engine):
             return float(normal @ cmap(z[:n])) - offset
 
         if self.design.kind is TriggerKind.ORACLE:
-            return [_Check("reference", +1, reference_crossed, _batch(reference_crossed))]
+            return [_Check("reference", +1, reference_crossed, pointwise(reference_crossed))]
         entry = np.array(handover.entry, dtype=np.int64)
 
         def inside(s: float, z: np.ndarray) -> float:
@@ -212,7 +211,7 @@ class RouteEngine(Engine):
             )
 
         if len(entry):
-            checks.append(_Check("entry", +1, inside, _batch(inside)))
+            checks.append(_Check("entry", +1, inside, pointwise(inside)))
         facet = part.facet_vertices(last, j)
 
         def crossed(s: float, z: np.ndarray) -> float:
@@ -220,11 +219,11 @@ class RouteEngine(Engine):
             beyond = float(normal @ p) - offset + eta
             return min(beyond, eta - simplex_distance(facet, p))
 
-        checks.append(_Check("fallback", +1, crossed, _batch(crossed)))
+        checks.append(_Check("fallback", +1, crossed, pointwise(crossed)))
         # the simulator's backstop: when the reference crosses F the event generator's
         # condition holds (‖x − x_e‖ ≤ η), so its event is due at the latest then, even if
         # the solver's grid missed the moment it began to hold
-        checks.append(_Check("fallback", +1, reference_crossed, _batch(reference_crossed)))
+        checks.append(_Check("fallback", +1, reference_crossed, pointwise(reference_crossed)))
         return checks
 
     # -- the whole run ----------------------------------------------------------
@@ -363,15 +362,6 @@ def _due_at_once(checks: Sequence[_Check], t: float, z: np.ndarray) -> str | Non
         if check.value(t, z) * check.direction >= 0.0:
             return check.kind
     return None
-
-
-def _batch(
-    fn: Callable[[float, np.ndarray], float],
-) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    def batch(s: np.ndarray, zs: np.ndarray) -> np.ndarray:
-        return np.array([fn(float(a), row) for a, row in zip(s, zs, strict=True)])
-
-    return batch
 
 
 def _trigger_due(g: EventFunction, t: float, z: np.ndarray, n: int) -> bool:

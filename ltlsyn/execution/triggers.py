@@ -86,6 +86,29 @@ class EventFunction:
         """``g`` at times ``t (N,)`` and states ``y (N, n)``."""
         return np.asarray(self.batch(t, y), dtype=float)
 
+    @classmethod
+    def pointwise(
+        cls, scalar: Callable[[float, np.ndarray], float], *, on_state: bool = False
+    ) -> EventFunction:
+        """An event function whose batch evaluates ``scalar`` point by point.
+
+        >>> g = EventFunction.pointwise(lambda t, y: float(y[0]) - t)
+        >>> g.values(np.array([0.0, 1.0]), np.array([[2.0], [2.0]])).tolist()
+        [2.0, 1.0]
+        """
+        return cls(scalar, pointwise(scalar), on_state=on_state)
+
+
+def pointwise(
+    scalar: Callable[[float, np.ndarray], float],
+) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``(t (N,), y (N, n)) → (N,)`` by calling ``scalar(t_i, y_i)`` for each point."""
+
+    def batch(t: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        return np.array([scalar(float(a), row) for a, row in zip(t, ys, strict=True)])
+
+    return batch
+
 
 class Trigger(Protocol):
     """What the simulator needs from a trigger."""

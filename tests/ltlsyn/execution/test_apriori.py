@@ -23,7 +23,7 @@ from ltlsyn.execution.apriori import (
     segment_sampling,
 )
 from ltlsyn.execution.route_triggers import SAFETY, delta_norm
-from ltlsyn.execution.routes import _route_law
+from ltlsyn.execution.routes import route_law
 from ltlsyn.execution.tube import coordinates_for
 from ltlsyn.pipeline import trigger_design
 from tests.ltlsyn.execution.route_runs import model_segments, run_segments
@@ -131,7 +131,7 @@ def test_rate_bounds_held_input_trajectories(model):
     checked = worst = 0
     for leg in run.legs[:4]:
         cert = segments.segments[leg.segment].certificate
-        law = _route_law(cert, dyn)
+        law = route_law(cert, dyn)
         c = held_input_rate(
             dyn,
             law,

@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ltlsyn.execution import HandoverKind, SimulationOptions
-from ltlsyn.execution.routes import _route_law
+from ltlsyn.execution.routes import route_law
 from ltlsyn.execution.tube import coordinates_for
 from ltlsyn.options import TriggerKind
 from tests.ltlsyn.execution.route_runs import model_segments, run_segments
@@ -54,7 +54,7 @@ def test_each_reference_visits_its_planned_cells_in_order(routed):
     cmap = coordinates_for(dyn).map
     for leg in run.legs:
         seg = cut.segments[leg.segment]
-        law = _route_law(seg.certificate, dyn)
+        law = route_law(seg.certificate, dyn)
         x0 = run.dense.reference([leg.start])[0]
         if leg.end - leg.start < 1e-9:
             continue
