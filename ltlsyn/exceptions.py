@@ -37,6 +37,8 @@ __all__ = [
     "ZenoError",
     "MissedEventError",
     "TubeLimitError",
+    "ExecutionFailure",
+    "DeadlineMissError",
     "TriggerError",
     "StabilityError",
     "ProductError",
@@ -139,6 +141,26 @@ class TubeLimitError(SimulationError):
     def __init__(self, message: str, *, tube_error: float) -> None:
         super().__init__(message)
         self.tube_error = float(tube_error)
+
+
+class DeadlineMissError(SimulationError):
+    """A plan step or route segment did not reach its exit within its proven time bound."""
+
+
+class ExecutionFailure(SimulationError):
+    """An execution failed on its own terms (a missed deadline, Zeno, the integrator).
+
+    A step missed its deadline, the trigger chattered (Zeno), the integrator failed
+    or the state blew up.  Not bad input: a failed run.  ``run`` is the run up to
+    the failure (None when nothing was simulated), so that the report and the
+    trajectory can still be written; ``cause`` says what failed (``"deadline"``,
+    ``"zeno"``, ``"integrator"``).
+    """
+
+    def __init__(self, message: str, *, run: object = None, cause: str = "execution") -> None:
+        super().__init__(message)
+        self.run = run
+        self.cause = cause
 
 
 class TriggerError(LtlsynError, ValueError):

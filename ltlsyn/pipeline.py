@@ -21,9 +21,12 @@ A problem with a given global feedback (the paper's Example 1) skips 1, 3 and 4:
 its reference trajectory is checked against φ^ε on the robust regions instead
 (the feedback is verified, not synthesized).
 
-``status`` (a :class:`~ltlsyn.status.Status`) is ``SATISFIED`` when the monitored
-word satisfies φ and the tube held, ``VIOLATED`` otherwise, ``UNREALIZABLE`` when no
-plan exists on this abstraction.  It comes from the monitor, not from the plan.
+``status`` (a :class:`~ltlsyn.status.Status`) comes from the monitor, not from the
+plan: ``SATISFIED`` when the monitored prefix and what is proven about the time
+after the run satisfy φ and the tube held, ``VIOLATED`` when they provably do not,
+the tube broke or the execution failed (:attr:`Solution.failure`),
+``INCONCLUSIVE`` when neither can be proven (docs/verdicts.md), ``UNREALIZABLE``
+when no plan exists on this abstraction.
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ from abstraction.exceptions import PartitionLimitError
 from abstraction.geometry.polytopes import Polytope
 from abstraction.partition.construction import build_partition
 from abstraction.partition.simplicial import Partition
-from ltlsyn.exceptions import ResourceLimitError, SimulationError
+from ltlsyn.exceptions import ExecutionFailure, ResourceLimitError, SimulationError
 from ltlsyn.execution.apriori import a_priori_period, segment_sampling
 from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
@@ -62,11 +65,12 @@ from ltlsyn.planning.plans import Plan
 from ltlsyn.planning.segments import SegmentedPlan
 from ltlsyn.problem import Problem
 from ltlsyn.status import Status
-from ltlsyn.verification import Verification, verify
+from ltlsyn.verification import Verification, delta_bound, plan_continuation, verify
 
 __all__ = [
     "Abstraction",
     "Solution",
+    "Failure",
     "abstract",
     "robust_automaton",
     "route_laws",
@@ -299,6 +303,21 @@ def execute(
     )
 
 
+@dataclass(frozen=True, kw_only=True)
+class Failure:
+    """Why an execution failed: the stage, what failed, and the message.
+
+    Examples
+    --------
+    >>> Failure(stage="simulation", cause="deadline", message="step 3 ...").cause
+    'deadline'
+    """
+
+    stage: str
+    cause: str
+    message: str
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class Solution:
     """Everything :func:`solve` produced, stage by stage.
@@ -322,6 +341,8 @@ class Solution:
         The sampling period the route laws' bounds prove to keep the tube, before
         any run (:func:`~ltlsyn.execution.apriori.a_priori_period`); None without
         route laws, with delays, or for systems without a rate bound.
+    failure : Failure or None
+        Why the execution failed (the run is then the part up to the failure).
     timings : dict
         Seconds per stage.
     """
@@ -336,7 +357,19 @@ class Solution:
     verification: Verification | None = None
     baseline: PeriodicBaseline | None = None
     a_priori_period: float | None = None
+    failure: Failure | None = None
     timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def reason(self) -> str:
+        """Why the status is what it is, in one sentence."""
+        if self.failure is not None:
+            return f"the execution failed ({self.failure.cause}): {self.failure.message}"
+        if self.verification is not None:
+            return self.verification.reason
+        if self.planning is not None and self.planning.plan is None:
+            return "no plan exists on this abstraction"
+        return ""
 
 
 def _check_time(problem: Problem, start: float, stage: str) -> None:
@@ -412,15 +445,41 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
                 options=options,
             )
 
-        run = stage("simulation", rerun)
+        run, failure = _simulated(stage, rerun)
         lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
+        if failure is None:
+            continuation = None
+            if problem.trigger.kind is not TriggerKind.PERIODIC:
+                continuation = plan_continuation(
+                    problem, abstraction.fts, plan, in_cycle=lap_start is not None
+                )
+            verification = stage(
+                "monitoring",
+                lambda: verify(problem, run, continuation=continuation, lap_start=lap_start),
+            )
     else:
 
         def rerun(trig: Any = None, options: SimulationOptions | None = None) -> Run:
             return execute(problem, trigger=trig, options=options)
 
-        run = stage("simulation", rerun)
-    verification = stage("monitoring", lambda: verify(problem, run, lap_start=lap_start))
+        run, failure = _simulated(stage, rerun)
+        if failure is None:
+            bound = _given_feedback_delta_bound(problem)
+            verification = stage("monitoring", lambda: verify(problem, run, trigger_bound=bound))
+    if failure is not None:
+        timings["total"] = time.perf_counter() - start
+        return Solution(
+            problem=problem,
+            status=Status.VIOLATED,
+            aut=aut,
+            abstraction=abstraction,
+            planning=planning,
+            segments=segments,
+            run=run,
+            a_priori_period=a_priori,
+            failure=failure,
+            timings=timings,
+        )
     base = None
     if baseline and run.n_events > 0:
         # a periodic run stops once it breaks the tube it must keep
@@ -433,7 +492,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
             ),
         )
     timings["total"] = time.perf_counter() - start
-    status = Status.SATISFIED if verification.ok else Status.VIOLATED
+    status = verification.status
     return Solution(
         problem=problem,
         status=status,
@@ -447,6 +506,23 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         a_priori_period=a_priori,
         timings=timings,
     )
+
+
+def _simulated(stage: Callable[[str, Callable[[], Any]], Any], rerun: Callable[[], Run]) -> Any:
+    """The run, or the run up to its failure and the :class:`Failure`."""
+    try:
+        return stage("simulation", rerun), None
+    except ExecutionFailure as exc:
+        if exc.run is None:
+            raise
+        return exc.run, Failure(stage="simulation", cause=exc.cause, message=str(exc))
+
+
+def _given_feedback_delta_bound(problem: Problem) -> float | None:
+    """The ‖δ‖ bound the given feedback's trigger enforces (a δ-trigger, no delays)."""
+    assert problem.feedback is not None
+    trig = trigger_design(problem).for_law(problem.dyn, problem.feedback, 0.0, problem.x0)
+    return delta_bound(trig, _delays(problem))
 
 
 def _a_priori_period(problem: Problem, segments: SegmentedPlan) -> float | None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from scipy.optimize import minimize
@@ -44,10 +44,37 @@ from ltlsyn.options import (
     TriggerSpec,
 )
 
-__all__ = ["Problem", "Region"]
+__all__ = ["Problem", "Region", "Enclosure"]
 
 #: A region of a problem: a polytope, or a ball (kept exact for the monitor).
 Region = Polytope | Ball
+
+
+Bounds = tuple[np.ndarray, np.ndarray]
+TimeSpan = tuple[float, float]
+
+
+class Enclosure(Protocol):
+    """Proven enclosures ``(lo, hi)`` of the dynamics over a time span and a box of states.
+
+    See :class:`ltlsyn.io.enclosure.ExpressionEnclosure`, the implementation for
+    models given by expressions.
+    """
+
+    @property
+    def has_feedback(self) -> bool: ...  # noqa: D102
+
+    def drift_bounds(self, t: TimeSpan, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
+
+    def field_bounds(self, t: TimeSpan, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
+
+    def feedback_bounds(self, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
+
+    def feedback_jacobian(self, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
+
+    def closed_loop(self, t: TimeSpan, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
+
+    def closed_loop_jacobian(self, t: TimeSpan, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -74,6 +101,11 @@ class Problem:
         As in a model file (:mod:`ltlsyn.io.model`).
     source : str, optional
         The model file, for messages and reports.
+    enclosure : Enclosure, optional
+        Proven interval bounds of the dynamics and the given feedback over boxes
+        (:class:`~ltlsyn.io.enclosure.ExpressionEnclosure` for a model given by
+        expressions); the verdict uses them for the monitor's speed bound and for
+        proving that a trajectory settled (docs/verdicts.md).
 
     Examples
     --------
@@ -101,6 +133,7 @@ class Problem:
     planner: PlannerSpec = field(default_factory=PlannerSpec)
     limits: LimitsSpec = field(default_factory=LimitsSpec)
     source: str | None = None
+    enclosure: Enclosure | None = None
     robust: RobustFormula = field(init=False)
 
     def __post_init__(self) -> None:

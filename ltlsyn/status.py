@@ -17,13 +17,19 @@ __all__ = ["Status"]
 
 
 class Status(enum.StrEnum):
-    """What :func:`ltlsyn.solve` found.
+    """What :func:`ltlsyn.solve` found (docs/verdicts.md).
 
-    ``SATISFIED``: the monitored event-triggered trajectory satisfies the formula
-    on the original regions and the tube held; ``VIOLATED``: it does not, or the
-    tube broke; ``UNREALIZABLE``: no plan exists on this abstraction.
+    ``SATISFIED``: the event-triggered trajectory provably satisfies the formula on
+    the original regions (its monitored prefix, and what is proven about the time
+    after the run) and the tube held; ``VIOLATED``: it provably does not, the tube
+    broke, the state left the workspace, or the execution failed (a step missed its
+    deadline); ``INCONCLUSIVE``: neither could be proven (the reason is reported);
+    ``UNREALIZABLE``: no plan exists on this abstraction; ``ERROR``: the solve
+    stopped on an error (``report.json`` names the stage and the message).
     """
 
     SATISFIED = "satisfied"
     VIOLATED = "violated"
+    INCONCLUSIVE = "inconclusive"
     UNREALIZABLE = "unrealizable"
+    ERROR = "error"

@@ -46,7 +46,9 @@ ALLOWED = {
     "ltlsyn.execution": ("abstraction", "ltlsyn.exceptions", "ltlsyn.options", "ltlsyn.planning"),
     "ltlsyn.monitor": ("ltlsyn.exceptions",),
     "ltlsyn.verification": (
+        "abstraction",
         "ltlsyn.exceptions",
+        "ltlsyn.status",
         "ltlsyn.logic",
         "ltlsyn.problem",
         "ltlsyn.execution",

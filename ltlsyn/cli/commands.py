@@ -4,10 +4,21 @@
 prints a short summary with progress on the long stages, writes the outputs of
 :func:`ltlsyn.io.write_outputs`, and exits with
 
-- 0: the event-triggered trajectory satisfies the formula and the tube held,
-- 1: verification failed (the monitor found a violation, or the tube broke),
+- 0: satisfied — the event-triggered trajectory provably satisfies the formula
+  (its monitored prefix and what is proven after the run) and the tube held,
+- 1: violated — the formula is provably violated, the tube broke, the state left
+  the workspace, or the execution failed (a step missed its deadline); the report
+  and the trajectory up to the failure are written,
 - 2: bad input (one line on stderr naming the file, key and fix), or a limit hit,
-- 3: unrealizable on this abstraction (the reason and a hint are printed).
+- 3: unrealizable on this abstraction (the reason and a hint are printed),
+- 4: inconclusive — neither satisfaction nor violation could be proven (the
+  reason is printed and in ``report.json``; docs/verdicts.md),
+- 5: internal error — a bug in ltlsyn or a dependency (``--debug`` shows the
+  traceback).
+
+Whatever the exit status, ``report.json`` is written (status ``error`` with the
+stage and the message when the solve stopped on an error), unless ``--out``
+itself cannot be written.
 
 ``ltlsyn check MODEL`` validates a model without solving it: schema, geometry,
 formula, robust regions and the automaton.
@@ -17,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -32,6 +42,8 @@ __all__ = [
     "EXIT_SATISFIED",
     "EXIT_VIOLATED",
     "EXIT_UNREALIZABLE",
+    "EXIT_INCONCLUSIVE",
+    "EXIT_ERROR",
     "add_solve_command",
     "add_check_command",
     "run_solve",
@@ -41,6 +53,15 @@ __all__ = [
 EXIT_SATISFIED = 0
 EXIT_VIOLATED = 1
 EXIT_UNREALIZABLE = 3
+EXIT_INCONCLUSIVE = 4
+EXIT_ERROR = 5
+
+_EXIT = {
+    Status.SATISFIED: EXIT_SATISFIED,
+    Status.VIOLATED: EXIT_VIOLATED,
+    Status.UNREALIZABLE: EXIT_UNREALIZABLE,
+    Status.INCONCLUSIVE: EXIT_INCONCLUSIVE,
+}
 
 
 def positive_float(text: str) -> float:
@@ -63,7 +84,8 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
             "Run the whole pipeline on a TOML model: eps-robust formula and Buchi automaton, "
             "partition and certified local laws, product and accepting lasso, event-triggered "
             "execution, and the independent monitor on the original regions. Exit status: "
-            "0 satisfied, 1 verification failed, 2 bad input, 3 unrealizable."
+            "0 satisfied, 1 violated (or the execution failed), 2 bad input or a limit, "
+            "3 unrealizable, 4 inconclusive, 5 internal error; report.json is always written."
         ),
     )
     cmd.add_argument("model", help="a model file (see models/README.md)")
@@ -124,31 +146,38 @@ def run_solve(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from ltlsyn.io.output import OutputDir
-    from ltlsyn.io.report import write_outputs
+    from ltlsyn.io.report import write_error_report, write_outputs
     from ltlsyn.pipeline import solve
 
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
-    problem = _load(args.model)
-    limit = args.time_limit if args.time_limit is not None else problem.limits.time_limit
-    if args.time_limit is not None:
-        problem = replace(problem, limits=replace(problem.limits, time_limit=args.time_limit))
     out = OutputDir(args.out, force=args.force)
-    say(f"{problem.name}: {problem.formula.text}   (ε = {problem.eps:g})")
-    say(f"  robust formula  {problem.robust.text}")
-    clock = {"t": time.perf_counter()}
+    current = {"stage": "load"}
+    problem = None
+    try:
+        problem = _load(args.model)
+        limit = args.time_limit if args.time_limit is not None else problem.limits.time_limit
+        if args.time_limit is not None:
+            problem = replace(problem, limits=replace(problem.limits, time_limit=args.time_limit))
+        say(f"{problem.name}: {problem.formula.text}   (ε = {problem.eps:g})")
+        say(f"  robust formula  {problem.robust.text}")
 
-    def progress(stage: str) -> None:
-        clock["t"] = time.perf_counter()
-        say(f"  {stage} …")
+        def progress(stage: str) -> None:
+            current["stage"] = stage
+            say(f"  {stage} …")
 
-    with _time_limit(limit):
-        solution = solve(problem, progress=progress, baseline=not args.no_baseline)
-        write_outputs(solution, out, figures=not args.no_figures)
+        with _time_limit(limit):
+            solution = solve(problem, progress=progress, baseline=not args.no_baseline)
+            current["stage"] = "output"
+            write_outputs(solution, out, figures=not args.no_figures)
+    except BaseException as exc:
+        if isinstance(exc, KeyboardInterrupt | SystemExit):
+            raise
+        write_error_report(out, args.model, current["stage"], exc, problem=problem)
+        say(f"  report          {out.path}/report.json (status error, {current['stage']} stage)")
+        raise
     _print_summary(solution, say)
     say(f"  results in {out.path}/")
-    if solution.status is Status.UNREALIZABLE:
-        return EXIT_UNREALIZABLE
-    return EXIT_SATISFIED if solution.status is Status.SATISFIED else EXIT_VIOLATED
+    return _EXIT[solution.status]
 
 
 def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
@@ -185,6 +214,9 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
             f"law could not go on), {len(laws['executed'])} executed ({laws['seconds']:.2f} s)"
         )
     sim = data["simulation"]
+    if solution.failure is not None:
+        f = solution.failure
+        say(f"  FAILED          {f.stage} ({f.cause}): {f.message}")
     periodic = ""
     if sim["periodic_equivalent_events"] is not None:
         periodic = f" (periodic sampling needs {sim['periodic_equivalent_events']} for that tube)"
@@ -207,14 +239,18 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
         f"  tube error      {sim['tube_error']:.4g} ≤ ε = {sim['tube_radius']:g}: "
         f"{'held' if sim['tube_held'] else 'BROKEN'} ({sim['tube_coordinates']})"
     )
-    if sim["reference_satisfies_robust_formula"] is not None:
-        ok = sim["reference_satisfies_robust_formula"]
-        say(f"  given feedback  reference {'satisfies' if ok else 'VIOLATES'} the robust formula")
-    say(
-        f"  monitor         formula {'satisfied' if sim['satisfied'] else 'VIOLATED'} "
-        "on the original regions"
-    )
+    monitor = data.get("monitor") or {}
+    if monitor.get("reference"):
+        say(f"  given feedback  reference on the robust regions: {monitor['reference']['status']}")
+    if monitor:
+        speed = monitor["speed_bound"]
+        say(
+            f"  monitor         formula {monitor['status']} on the original regions "
+            f"(speed bound {speed['value']:.3g}, {speed['kind']})"
+        )
     say(f"  status          {solution.status}")
+    if solution.status is not Status.SATISFIED:
+        say(f"  reason          {solution.reason}")
 
 
 def run_check(args: argparse.Namespace) -> int:

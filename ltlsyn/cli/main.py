@@ -5,9 +5,11 @@ declares its arguments and sets ``run=run_<name>``; ``run_<name>(args) -> int``
 does the work and returns the exit status.  To add a subcommand, write the pair
 and append the ``add_`` function to :data:`COMMANDS`.
 
-Exit status: 0 success, 1 verification failed, 2 bad input (one line on
-stderr; ``--debug`` shows the traceback instead), 3 unrealizable (see
-:mod:`ltlsyn.cli.commands` for ``solve`` and ``check``).
+Exit status: 0 success, 1 violated (or a failed execution), 2 bad input or a
+limit (one line on stderr; ``--debug`` shows the traceback instead), 3
+unrealizable, 4 inconclusive, 5 internal error (one line on stderr naming the
+error; ``--debug`` shows the traceback); see :mod:`ltlsyn.cli.commands` for
+``solve`` and ``check``.
 """
 
 from __future__ import annotations
@@ -24,10 +26,11 @@ from ltlsyn.logic.formula import Formula, parse
 from ltlsyn.logic.robust import AtomKind, robustify
 from ltlsyn.logic.spot.translation import translate
 
-__all__ = ["COMMANDS", "EXIT_OK", "EXIT_BAD_INPUT", "build_parser", "main"]
+__all__ = ["COMMANDS", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_INTERNAL", "build_parser", "main"]
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 5
 
 
 class _UsageError(Exception):
@@ -205,3 +208,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"ltlsyn: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except Exception as exc:  # a bug: say so in one line, the traceback with --debug
+        if args.debug:
+            raise
+        detail = " ".join(str(exc).split())
+        print(
+            f"ltlsyn: internal error: {type(exc).__name__}: {detail} (a bug in ltlsyn or a "
+            "dependency; rerun with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL

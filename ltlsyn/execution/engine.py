@@ -46,6 +46,8 @@ from scipy.optimize import brentq
 from abstraction.dynamics.laws import Law
 from abstraction.dynamics.systems import Dynamics
 from ltlsyn.exceptions import (
+    DeadlineMissError,
+    ExecutionFailure,
     MissedEventError,
     ResourceLimitError,
     SimulationError,
@@ -154,6 +156,7 @@ class Engine:
         self.pending: list[_Sample] = []
         self.applied_index = -1
         self.u_applied: np.ndarray | None = None
+        self.inputs: list[np.ndarray] = []  # every input held, in the order applied
         self.event_fn: EventFunction | None = None
         self.active_trigger: Trigger | None = None
         self.times: list[np.ndarray] = []
@@ -203,6 +206,7 @@ class Engine:
         if sample.index > self.applied_index:
             self.applied_index = sample.index
             self.u_applied = np.asarray(sample.law(sample.state), dtype=float).reshape(-1)
+            self.inputs.append(self.u_applied)
 
     # -- recording ---------------------------------------------------------------
     def record(self, t: np.ndarray, z: np.ndarray, dense: Any) -> None:
@@ -352,6 +356,28 @@ class Engine:
         return np.append(grid, t_end)
 
     # -- the whole run -----------------------------------------------------------
+    def guarded(self, execute: Callable[[], Run], eps: float | None) -> Run:
+        """Run ``execute``; a failure of the run itself becomes an :class:`ExecutionFailure`.
+
+        The failure carries the run up to it; a tube-limit stop is passed on as it is.
+        """
+        try:
+            return execute()
+        except (TubeLimitError, ExecutionFailure):
+            raise
+        except SimulationError as exc:
+            cause = (
+                "zeno"
+                if isinstance(exc, ZenoError)
+                else "deadline"
+                if isinstance(exc, DeadlineMissError)
+                else "integrator"
+            )
+            partial = None
+            if self.times and self.active_trigger is not None:
+                partial = self._result(self.active_trigger.describe(), eps)
+            raise ExecutionFailure(str(exc), run=partial, cause=cause) from exc
+
     def run(
         self,
         legs: Sequence[Leg],
@@ -407,7 +433,7 @@ class Engine:
                     continue
                 exited = kind == "exit"
                 if kind == "deadline" and leg.must_exit:
-                    raise SimulationError(
+                    raise DeadlineMissError(
                         f"plan step {index} (cell {leg.cell} → {leg.next_cell}) did not cross "
                         f"its exit facet within {leg.duration:.4g} (t = {t:.6g}, "
                         f"x_e = {z[n:].tolist()}); the event-triggered state left the law's "
@@ -448,5 +474,6 @@ class Engine:
             trigger=description,
             eps=eps,
             recovered_events=self.recovered,
+            held_inputs=np.array(self.inputs).reshape(len(self.inputs), -1),
             dense=DenseTrajectory(tuple(self.segments), n=n) if self.segments else None,
         )

@@ -41,7 +41,7 @@ from abstraction.dynamics.laws import Law, UnicycleLaw
 from abstraction.dynamics.piecewise import PiecewiseAffineLaw
 from abstraction.dynamics.systems import Dynamics, Unicycle
 from abstraction.geometry.polytopes import simplex_distance
-from ltlsyn.exceptions import SimulationError
+from ltlsyn.exceptions import DeadlineMissError, SimulationError
 from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.engine import Engine, _Check
 from ltlsyn.execution.route_triggers import (
@@ -285,7 +285,7 @@ class RouteEngine(Engine):
                     break
             if kind == "stop":
                 if not active.handover.after_stay:
-                    raise SimulationError(
+                    raise DeadlineMissError(
                         f"segment {index} (cells {list(active.segment.cells)}) did not hand "
                         f"over within its time bound {active.bounds.time_bound:.4g} (t = "
                         f"{t:.6g}, x_e = {z[n : 2 * n].tolist()}): the tube broke"
@@ -454,7 +454,7 @@ def simulate_route(
             opts, max_step=min(opts.max_step, 0.25 * float(np.median(bounds)))
         )
     engine = RouteEngine(dyn, trigger, delays, coords, opts, eps=eps, partition=partition)
-    return engine.run_route(plan, laps, x0, float(t))
+    return engine.guarded(lambda: engine.run_route(plan, laps, x0, float(t)), eps)
 
 
 def segments_of(run: Run) -> Sequence[LegRecord]:

@@ -192,6 +192,9 @@ class Run:
     recovered_events : int
         Events ``solve_ivp`` missed (a sign change inside one step) that the re-check
         grid found and located on the dense output.
+    held_inputs : ndarray or None, shape (K, m)
+        Every input the controller held, in the order applied (the monitor's proven
+        speed bound ranges over them, docs/verdicts.md).
     """
 
     times: np.ndarray
@@ -208,6 +211,7 @@ class Run:
     eps: float | None = None
     recovered_events: int = 0
     dense: DenseTrajectory | None = field(default=None, repr=False)
+    held_inputs: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         for name, ndim in (

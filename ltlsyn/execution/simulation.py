@@ -120,7 +120,8 @@ def simulate(
     coords = coordinates if coordinates is not None else coordinates_for(dyn)
     engine = Engine(dyn, trigger, delays, coords, opts)
     legs = [Leg(law=law, duration=horizon, must_exit=False)]
-    return engine.run(legs, x0, t, trigger, _trigger_eps(trigger))
+    eps = _trigger_eps(trigger)
+    return engine.guarded(lambda: engine.run(legs, x0, t, trigger, eps), eps)
 
 
 def _exit_facet(partition: Partition, cell: int, next_cell: int) -> tuple[np.ndarray, float, float]:
@@ -261,4 +262,4 @@ def simulate_plan(
             )
         )
     engine = Engine(dyn, trigger, delays, coords, opts)
-    return engine.run(legs, x0, t, trigger, eps)
+    return engine.guarded(lambda: engine.run(legs, x0, t, trigger, eps), eps)

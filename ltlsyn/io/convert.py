@@ -20,6 +20,7 @@ from abstraction.exceptions import AbstractionError
 from abstraction.geometry.polytopes import Polytope, box
 from abstraction.geometry.regions import Ball
 from ltlsyn.exceptions import LtlsynError, ModelError
+from ltlsyn.io.enclosure import ExpressionEnclosure
 from ltlsyn.io.expressions import variables
 from ltlsyn.io.model import DynamicsSpec, Model, RegionSpec, load_model
 from ltlsyn.io.symbolic import compile_vector, derivative
@@ -100,6 +101,17 @@ def _expression_feedback(spec: DynamicsSpec, lo: Any, hi: Any) -> FunctionLaw:
     )
 
 
+def _enclosure(spec: DynamicsSpec) -> ExpressionEnclosure:
+    """Proven interval bounds of the model's expressions (docs/verdicts.md)."""
+    return ExpressionEnclosure(
+        n=spec.n,
+        m=spec.m,
+        drift=tuple(_given(spec.f0, "dynamics.f0")),
+        fields=tuple(tuple(col) for col in _given(spec.f, "dynamics.f")),
+        feedback=None if spec.feedback is None else tuple(spec.feedback),
+    )
+
+
 def dynamics_from_spec(spec: DynamicsSpec) -> Dynamics:
     """The dynamics object of a model's ``[dynamics]`` table (without the feedback)."""
     key = "dynamics"
@@ -154,6 +166,7 @@ def problem_from_model(model: Model) -> Problem:
     except LtlsynError as exc:
         raise err("spec.formula", str(exc)) from None
     feedback = None
+    enclosure = None
     try:
         dyn = dynamics_from_spec(model.dynamics)
         if model.dynamics.kind is DynamicsKind.INPUT_AFFINE:
@@ -165,6 +178,7 @@ def problem_from_model(model: Model) -> Problem:
                 )
             lo, hi = workspace.bbox.T
             feedback = _expression_feedback(model.dynamics, lo, hi)
+            enclosure = _enclosure(model.dynamics)
     except AbstractionError as exc:
         raise err("dynamics", str(exc)) from None
     problem = Problem(
@@ -182,6 +196,7 @@ def problem_from_model(model: Model) -> Problem:
         planner=model.planner,
         limits=model.limits,
         source=file,
+        enclosure=enclosure,
     )
     problem.check_geometry()
     return problem

@@ -30,8 +30,15 @@ from ltlsyn.execution.apriori import a_priori_events
 from ltlsyn.io.export import planning_files
 from ltlsyn.io.output import OutputDir
 from ltlsyn.pipeline import Solution
+from ltlsyn.verification import TrajectoryVerdict, Verification
 
-__all__ = ["build_report", "trajectory_csv", "write_outputs"]
+__all__ = [
+    "build_report",
+    "build_error_report",
+    "trajectory_csv",
+    "write_outputs",
+    "write_error_report",
+]
 
 
 def _num(x: Any) -> float | None:
@@ -85,6 +92,14 @@ def build_report(solution: Solution) -> dict[str, Any]:
         "margin": p.margin,
         "dynamics": getattr(p.dyn, "name", type(p.dyn).__name__),
         "status": solution.status.value,
+        "reason": solution.reason,
+        "failure": None
+        if solution.failure is None
+        else {
+            "stage": solution.failure.stage,
+            "cause": solution.failure.cause,
+            "message": solution.failure.message,
+        },
         "automaton": {
             "states": solution.aut.n_states,
             "edges": solution.aut.n_edges,
@@ -130,7 +145,9 @@ def build_report(solution: Solution) -> dict[str, Any]:
             "tube_coordinates": run.tube_coordinates,
             "tube_held": ver.tube_held if ver else None,
             "satisfied": ver.satisfied if ver else None,
-            "reference_satisfies_robust_formula": ver.reference_robust if ver else None,
+            "reference_satisfies_robust_formula": (
+                None if ver is None or ver.reference is None else ver.reference.status.value
+            ),
             "periodic_equivalent_events": base.events if base else None,
             "periodic_equivalent_period": _num(base.period) if base else None,
             "events_over_periodic": _num(base.ratio) if base else None,
@@ -144,13 +161,36 @@ def build_report(solution: Solution) -> dict[str, Any]:
         if solution.segments is not None:
             out["laws"] = _laws(solution)
         if ver is not None:
-            out["monitor"] = {
-                "regions": "original",
-                "prefix": _letters(ver.prefix),
-                "cycle": _letters(ver.cycle),
-                "periodic_part": ver.periodic_part,
-                "crossings": [round(float(t), 9) for t in ver.timeline.times],
-            }
+            out["monitor"] = _monitor(ver)
+    return out
+
+
+def _trajectory(v: TrajectoryVerdict) -> dict[str, Any]:
+    """One monitored trajectory's verdict, its word, what is proven after it, the speed bound."""
+    cont = v.continuation
+    return {
+        "status": v.status.value,
+        "reason": v.reason,
+        "prefix": _letters(v.prefix),
+        "after_the_run": {
+            "reason": cont.reason,
+            "lead": [c.describe() for c in cont.lead],
+            "cycle": [c.describe() for c in cont.cycle],
+        },
+        "speed_bound": {
+            "value": _num(v.speed.value),
+            "kind": v.speed.kind.value,
+            "source": v.speed.source,
+        },
+        "left_workspace": _num(v.left_workspace) if v.left_workspace is not None else None,
+        "crossings": [round(float(t), 9) for t in v.timeline.times],
+    }
+
+
+def _monitor(ver: Verification) -> dict[str, Any]:
+    out = {"regions": "original", **_trajectory(ver.trajectory)}
+    out["naive_cycle"] = _letters(ver.cycle)
+    out["reference"] = None if ver.reference is None else _trajectory(ver.reference)
     return out
 
 
@@ -235,3 +275,42 @@ def write_outputs(solution: Solution, out: OutputDir, *, figures: bool = True) -
         if figures:
             written.extend(save_figures(solution.problem, solution.run, out))
     return written
+
+
+def build_error_report(
+    model: str, stage: str, error: BaseException, *, problem: Any = None
+) -> dict[str, Any]:
+    """The report of a solve that stopped on an error: status ``error``, the stage, the message.
+
+    Examples
+    --------
+    >>> r = build_error_report("m.toml", "load", ValueError("no such key"))
+    >>> r["status"], r["error"]["stage"], r["error"]["type"], r["error"]["message"]
+    ('error', 'load', 'ValueError', 'no such key')
+    """
+    from ltlsyn.exceptions import USER_ERRORS
+
+    return {
+        "model": getattr(problem, "name", None),
+        "source": model,
+        "formula": getattr(getattr(problem, "formula", None), "text", None),
+        "epsilon": getattr(problem, "eps", None),
+        "status": "error",
+        "reason": f"stopped in the {stage} stage: {' '.join(str(error).split())}",
+        "error": {
+            "stage": stage,
+            "type": type(error).__name__,
+            "message": " ".join(str(error).split()),
+            "bad_input": isinstance(error, USER_ERRORS),
+        },
+    }
+
+
+def write_error_report(
+    out: OutputDir, model: str, stage: str, error: BaseException, *, problem: Any = None
+) -> str:
+    """Write ``report.json`` for a solve that stopped on an error; returns its name."""
+    import json
+
+    data = build_error_report(model, stage, error, problem=problem)
+    return out.write_text("report.json", json.dumps(data, indent=2) + "\n").name

@@ -1,8 +1,10 @@
-"""Questions Spot decides: word acceptance, equivalence, intersection, stutter invariance.
+"""Questions Spot decides: word acceptance, verdicts after a prefix, equivalence, emptiness.
 
 :func:`accepts_word` checks an ultimately periodic word against a formula or an
 automaton (an automaton is rebuilt in Spot from our own data, so this checks our
-conversion too); :func:`are_equivalent`, :func:`hoa_intersects` and
+conversion too); :func:`verdict_after` decides whether every, no, or only some
+continuation of a finite prefix satisfies a formula (the three-valued verdict of
+:mod:`ltlsyn.verification`); :func:`are_equivalent`, :func:`hoa_intersects` and
 :func:`is_stutter_invariant` answer what the tests and benchmarks ask.
 """
 
@@ -19,6 +21,7 @@ from spot import buddy
 from ltlsyn.exceptions import AutomatonError, FormulaError, UnsupportedOperatorError
 from ltlsyn.logic.automaton import BuchiAutomaton, label_of
 from ltlsyn.logic.budget import DEFAULT_BUDGET
+from ltlsyn.logic.continuation import Continuation, LetterConstraint
 from ltlsyn.logic.spot._common import BDD_DICT, spot_errors
 from ltlsyn.logic.spot.conversion import parse_hoa, to_spot
 from ltlsyn.logic.spot.parsing import parse_spot
@@ -27,6 +30,7 @@ from ltlsyn.logic.spot.translation import FormulaLike, formula_text, spot_transl
 __all__ = [
     "SpotCheck",
     "accepts_word",
+    "verdict_after",
     "are_equivalent",
     "hoa_intersects",
     "is_stutter_invariant",
@@ -101,6 +105,85 @@ def accepts_word(
         for label in cycle_labels:
             word.cycle.push_back(_letter_bdd(label, atoms))
         return bool(word.intersects(aut))
+
+
+def _constraint_bdd(c: LetterConstraint, atoms: dict[str, int]) -> Any:
+    cond = buddy.bddtrue
+    for name in c.true:
+        cond &= buddy.bdd_ithvar(atoms[name]) if name in atoms else buddy.bddtrue
+    for name in c.false:
+        cond &= buddy.bdd_nithvar(atoms[name]) if name in atoms else buddy.bddtrue
+    return cond
+
+
+def _words_automaton(
+    atoms: dict[str, int], prefix: Sequence[frozenset[str]], cont: Continuation
+) -> Any:
+    """A Büchi automaton of ``prefix · (the continuation's words)``."""
+    aut = spot.make_twa_graph(BDD_DICT)
+    for name in atoms:
+        aut.register_ap(name)
+    aut.set_buchi()
+    n_pre = len(prefix)
+    aut.new_states(n_pre + 1)
+    aut.set_init_state(0)
+    for i, letter in enumerate(prefix):
+        aut.new_edge(i, i + 1, _letter_bdd(letter, list(atoms.items())))
+    positions = (*cont.lead, *cont.cycle)
+    base = aut.new_states(len(positions))
+    conds = [_constraint_bdd(c, atoms) for c in positions]
+    first_cycle = len(cont.lead)
+    last = len(positions) - 1
+    for j in cont.starts:
+        aut.new_edge(n_pre, base + j, conds[j])
+    for j, cond in enumerate(conds):
+        one_cycle = first_cycle == last and j == last
+        aut.new_edge(base + j, base + j, cond, [0] if one_cycle else [])
+        if j < last:
+            aut.new_edge(base + j, base + j + 1, conds[j + 1])
+        elif not one_cycle:  # the wrap-around: every lap passes here
+            aut.new_edge(base + j, base + first_cycle, conds[first_cycle], [0])
+    return aut
+
+
+def verdict_after(
+    formula: FormulaLike, prefix: Sequence[Iterable[str]], continuation: Continuation
+) -> bool | None:
+    """Whether all words ``prefix · continuation`` satisfy the formula, none, or some.
+
+    True: every such word satisfies it; False: none does; None: some do, some not.
+
+    With :meth:`Continuation.anything` this is the LTL₃ verdict of a finite prefix:
+    True for a good prefix, False for a bad one.
+
+    Examples
+    --------
+    >>> from ltlsyn.logic.continuation import Continuation, LetterConstraint
+    >>> anything = Continuation.anything()
+    >>> verdict_after("F a", [set(), {"a"}], anything), verdict_after("G !a", [{"a"}], anything)
+    (True, False)
+    >>> print(verdict_after("F G !a", [{"a"}, set()], anything))
+    None
+    >>> stay = Continuation.settled(LetterConstraint(false=frozenset({"a"})), reason="proof")
+    >>> verdict_after("F G !a", [{"a"}, set()], stay)
+    True
+    """
+    text = formula_text(formula)
+    letters = [label_of(w, where=f"letter {i} of the prefix") for i, w in enumerate(prefix)]
+    with spot_errors("deciding the verdict after a prefix"):
+        f = spot.formula(text)
+        pos = spot.translate(f, dict=BDD_DICT)
+        neg = spot.translate(spot.formula.Not(f), dict=BDD_DICT)
+        names = sorted({p.ap_name() for p in (*pos.ap(), *neg.ap())})
+        atoms = {}
+        for name in names:
+            atoms[name] = BDD_DICT.varnum(spot.formula.ap(name))
+        words = _words_automaton(atoms, letters, continuation)
+        if not words.intersects(neg):
+            return True
+        if not words.intersects(pos):
+            return False
+        return None
 
 
 def are_equivalent(
