@@ -39,6 +39,7 @@ __all__ = [
     "TubeLimitError",
     "ExecutionFailure",
     "DeadlineMissError",
+    "SliverLawError",
     "TriggerError",
     "StabilityError",
     "ProductError",
@@ -145,6 +146,15 @@ class TubeLimitError(SimulationError):
 
 class DeadlineMissError(SimulationError):
     """A plan step or route segment did not reach its exit within its proven time bound."""
+
+
+class SliverLawError(SimulationError):
+    """A law's trigger would need a threshold too small to use (the law of a sliver cell).
+
+    Its finite-horizon gain overflows, or its threshold ε1 falls below
+    ``THRESHOLD_FLOOR · ε`` (:mod:`ltlsyn.execution.trigger_design`): such a law
+    would sample at every instant.
+    """
 
 
 class ExecutionFailure(SimulationError):

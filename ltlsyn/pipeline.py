@@ -446,8 +446,8 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
             )
 
         run, failure = _simulated(stage, rerun)
-        lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
         if failure is None:
+            lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
             continuation = None
             if problem.trigger.kind is not TriggerKind.PERIODIC:
                 continuation = plan_continuation(
@@ -512,9 +512,7 @@ def _simulated(stage: Callable[[str, Callable[[], Any]], Any], rerun: Callable[[
     """The run, or the run up to its failure and the :class:`Failure`."""
     try:
         return stage("simulation", rerun), None
-    except ExecutionFailure as exc:
-        if exc.run is None:
-            raise
+    except ExecutionFailure as exc:  # the run up to the failure (None if it failed at once)
         return exc.run, Failure(stage="simulation", cause=exc.cause, message=str(exc))
 
 

@@ -217,6 +217,9 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
     if solution.failure is not None:
         f = solution.failure
         say(f"  FAILED          {f.stage} ({f.cause}): {f.message}")
+    if sim is None:
+        say(f"  status          {solution.status}")
+        return
     periodic = ""
     if sim["periodic_equivalent_events"] is not None:
         periodic = f" (periodic sampling needs {sim['periodic_equivalent_events']} for that tube)"

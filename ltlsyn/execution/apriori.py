@@ -180,7 +180,8 @@ def segment_sampling(
         for cell in candidates or [seg.cells[0]]:
             _, legs = segment_legs(seg, cell, stay_time)
             T_max = max(T_max, sum(T for _, T in legs))
-            R_max = max(R_max, math.exp(sum(max(local[c], 0.0) * T for c, T in legs)))
+            growth = sum(max(local[c], 0.0) * T for c, T in legs)
+            R_max = max(R_max, math.exp(growth) if growth < 709.0 else math.inf)
         out.append(
             SegmentSampling(
                 rate=rate,

@@ -51,6 +51,7 @@ from ltlsyn.exceptions import (
     MissedEventError,
     ResourceLimitError,
     SimulationError,
+    SliverLawError,
     TriggerError,
     TubeLimitError,
     ZenoError,
@@ -366,13 +367,12 @@ class Engine:
         except (TubeLimitError, ExecutionFailure):
             raise
         except SimulationError as exc:
-            cause = (
-                "zeno"
-                if isinstance(exc, ZenoError)
-                else "deadline"
-                if isinstance(exc, DeadlineMissError)
-                else "integrator"
-            )
+            causes = {
+                ZenoError: "zeno",
+                DeadlineMissError: "deadline",
+                SliverLawError: "sliver_law",
+            }
+            cause = next((c for k, c in causes.items() if isinstance(exc, k)), "integrator")
             partial = None
             if self.times and self.active_trigger is not None:
                 partial = self._result(self.active_trigger.describe(), eps)

@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
-from ltlsyn.exceptions import StabilityError, TriggerError
+from ltlsyn.exceptions import SliverLawError, StabilityError, TriggerError
 
 __all__ = [
     "LyapunovConstants",
@@ -319,6 +319,10 @@ class HorizonGain:
         return positive(eps, "eps", "HorizonGain.threshold") / self.gain
 
 
+#: Largest μT :func:`horizon_gain` accepts: beyond it the gain exceeds e^700 (overflow).
+_LOG_GAIN_CAP = 700.0
+
+
 def horizon_gain(A: Any, horizon: float) -> HorizonGain:
     """Finite-horizon gain ``G(T) = (e^{μT} − 1)/μ`` of ``ė = A e − δ`` (no stability needed).
 
@@ -337,7 +341,15 @@ def horizon_gain(A: Any, horizon: float) -> HorizonGain:
     horizon = positive(horizon, "horizon", "horizon_gain")
     mu = float(np.linalg.eigvalsh(0.5 * (A + A.T))[-1])
     x = mu * horizon
-    # (e^{μT} − 1)/μ = T · expm1(x)/x, stable near μ = 0
+    # (e^{μT} − 1)/μ = T · expm1(x)/x, stable near μ = 0; in log space for large μT
+    if x > _LOG_GAIN_CAP:
+        log_gain = math.log(horizon) + x + math.log1p(-math.exp(-x)) - math.log(x)
+        raise SliverLawError(
+            f"horizon_gain: the finite-horizon gain (e^(μT) − 1)/μ = e^{log_gain:.1f} overflows "
+            f"(μ = {mu:.4g}, T = {horizon:.4g}): a trigger would need ε1 ≈ ε·e^-{log_gain:.1f}; "
+            "this is the law of a sliver cell — refine the partition (abstraction.max_cell_size) "
+            'or use route laws ([planner] laws = "route")'
+        )
     gain = horizon * (math.expm1(x) / x if abs(x) > 1e-12 else 1.0 + 0.5 * x)
     return HorizonGain(
         gain=gain,

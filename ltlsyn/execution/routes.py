@@ -122,7 +122,7 @@ class RouteEngine(Engine):
             eps=self.eps,
             restart_offset=offset,
             time_bound=float(times.sum()),
-            amplification=math.exp(growth),
+            amplification=math.exp(growth) if growth < 709.0 else math.inf,
             log_norm=float(max(local.values())),
             start=t,
         )

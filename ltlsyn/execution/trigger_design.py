@@ -22,7 +22,7 @@ import numpy as np
 
 from abstraction.dynamics.laws import Law
 from abstraction.dynamics.systems import Dynamics
-from ltlsyn.exceptions import StabilityError, TriggerError
+from ltlsyn.exceptions import SliverLawError, StabilityError, TriggerError
 from ltlsyn.execution.linearization import estimate_constants
 from ltlsyn.execution.lyapunov import (
     Constants,
@@ -44,12 +44,18 @@ from ltlsyn.execution.tube import TubeCoordinates, coordinates_for
 from ltlsyn.options import CONSTANT_CHOICES, TRIGGER_KINDS, ConstantsChoice, TriggerKind
 
 __all__ = [
+    "THRESHOLD_FLOOR",
     "TriggerDesign",
     "delta_trigger",
     "state_difference_trigger",
     "kappa_trigger",
     "kappa_bound",
 ]
+
+
+#: Smallest usable ``ε1/ε``: a law whose trigger would need less is a sliver cell's law,
+#: reported (:class:`~ltlsyn.exceptions.SliverLawError`) instead of sampling at ~1e-14.
+THRESHOLD_FLOOR = 1e-6
 
 
 def _constants(value: Any, where: str) -> LyapunovConstants | HorizonGain:
@@ -338,12 +344,20 @@ class TriggerDesign:
             )
         options: list[LyapunovConstants | HorizonGain] = []
         finite = horizon is not None and math.isfinite(horizon)
+        sliver: SliverLawError | None = None
         if choice in (ConstantsChoice.HORIZON, ConstantsChoice.AUTO) and finite:
-            options.append(horizon_gain(matrix, float(horizon)))  # type: ignore[arg-type]
+            try:
+                options.append(horizon_gain(matrix, float(horizon)))  # type: ignore[arg-type]
+            except SliverLawError as exc:
+                if choice is ConstantsChoice.HORIZON:
+                    raise
+                sliver = exc
         if choice is ConstantsChoice.LYAPUNOV or (choice is ConstantsChoice.AUTO and not options):
             try:
                 options.append(lyapunov_constants(matrix))
             except StabilityError as exc:
+                if sliver is not None:
+                    raise sliver from None
                 raise StabilityError(
                     f"{exc}. A plan's exit laws often have K = 0; constants='horizon' or "
                     "'auto' use the finite-horizon gain over the step's time limit instead"
@@ -352,8 +366,18 @@ class TriggerDesign:
             try:
                 options.append(lyapunov_constants(matrix))
             except StabilityError:
-                pass
+                if sliver is not None:
+                    raise sliver from None
+        if not options and sliver is not None:
+            raise sliver
         best = max(options, key=lambda c: c.ratio)
+        if best.ratio < THRESHOLD_FLOOR:
+            raise SliverLawError(
+                f"TriggerDesign: the law's trigger would need ε1 = {best.ratio:.3g}·ε "
+                f"({best.note}), below the floor {THRESHOLD_FLOOR:g}·ε: this is the law of a "
+                "sliver cell — refine the partition (abstraction.max_cell_size) or use route "
+                'laws ([planner] laws = "route")'
+            )
         if _linear_in_state(coords, dyn, law, t, x):
             return best
         return _mark_estimated(
