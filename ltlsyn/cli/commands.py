@@ -173,7 +173,6 @@ def run_solve(args: argparse.Namespace) -> int:
         if isinstance(exc, KeyboardInterrupt | SystemExit):
             raise
         write_error_report(out, args.model, current["stage"], exc, problem=problem)
-        say(f"  report          {out.path}/report.json (status error, {current['stage']} stage)")
         raise
     _print_summary(solution, say)
     say(f"  results in {out.path}/")

@@ -9,6 +9,7 @@ which are results (exit 0 and 3), not errors.
 
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import sys
@@ -110,7 +111,11 @@ def test_solve_on_a_malformed_model_exits_2_with_one_line(path, tmp_path, capsys
     assert code == 2 and stdout == ""
     line = one_error_line(err)
     assert str(path) in line and expected_fragment(path) in line
-    assert not out.exists()  # nothing was written
+    # the failure still writes its report, and nothing else
+    assert sorted(p.name for p in out.iterdir()) == [".ltlsyn-manifest.json", "report.json"]
+    report = json.loads((out / "report.json").read_text())
+    assert report["status"] == "error" and report["error"]["stage"] == "load"
+    assert report["error"]["bad_input"] and expected_fragment(path) in report["error"]["message"]
 
 
 @pytest.mark.parametrize("path", CORPUS, ids=[p.stem for p in CORPUS])
