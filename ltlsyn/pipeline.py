@@ -34,7 +34,6 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -45,10 +44,9 @@ from abstraction.certify.transitions import build_fts
 from abstraction.exceptions import PartitionLimitError
 from abstraction.geometry.polytopes import Polytope
 from abstraction.partition.construction import build_partition
-from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import ExecutionFailure, ResourceLimitError, SimulationError
 from ltlsyn.execution.apriori import a_priori_period, segment_sampling
-from ltlsyn.execution.baseline import PeriodicBaseline, periodic_baseline
+from ltlsyn.execution.baseline import periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
 from ltlsyn.execution.lyapunov import LyapunovConstants
 from ltlsyn.execution.routes import simulate_route
@@ -64,8 +62,9 @@ from ltlsyn.planning.cutting import cut_plan
 from ltlsyn.planning.plans import Plan
 from ltlsyn.planning.segments import SegmentedPlan
 from ltlsyn.problem import Problem
+from ltlsyn.solution import Abstraction, Failure, Solution
 from ltlsyn.status import Status
-from ltlsyn.verification import Verification, delta_bound, plan_continuation, verify
+from ltlsyn.verification import plan_continuation, verify
 
 __all__ = [
     "Abstraction",
@@ -88,32 +87,6 @@ SCREEN_RTOL = 1e-5
 
 def _quiet(_: str) -> None:
     return None
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class Abstraction:
-    """The ε-robust abstraction of a problem.
-
-    Attributes
-    ----------
-    workspace : Polytope
-        The workspace contracted by the margin.
-    robust_regions : dict
-        Robust atom name → its polytope (contracted or expanded region).
-    partition : Partition
-    fts : FTS
-        Cells, labels (robust atom names), certified transitions and laws.
-    cell_size : float
-        The partition's ``max_cell_size``.
-    seconds : float
-    """
-
-    workspace: Polytope
-    robust_regions: dict[str, Polytope]
-    partition: Partition
-    fts: FTS
-    cell_size: float
-    seconds: float
 
 
 def default_cell_size(workspace: Polytope) -> float:
@@ -303,75 +276,6 @@ def execute(
     )
 
 
-@dataclass(frozen=True, kw_only=True)
-class Failure:
-    """Why an execution failed: the stage, what failed, and the message.
-
-    Examples
-    --------
-    >>> Failure(stage="simulation", cause="deadline", message="step 3 ...").cause
-    'deadline'
-    """
-
-    stage: str
-    cause: str
-    message: str
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class Solution:
-    """Everything :func:`solve` produced, stage by stage.
-
-    Attributes
-    ----------
-    problem : Problem
-    status : Status
-    abstraction : Abstraction or None
-        None for a given global feedback.
-    aut : BuchiAutomaton
-    planning : Planning or None
-        The product and the plan (or why there is none).
-    segments : SegmentedPlan or None
-        The plan's route segments and their laws (``[planner] laws = "route"``).
-    run : Run or None
-    verification : Verification or None
-    baseline : PeriodicBaseline or None
-        Periodic sampling with the same tube error, for comparison.
-    a_priori_period : float or None
-        The sampling period the route laws' bounds prove to keep the tube, before
-        any run (:func:`~ltlsyn.execution.apriori.a_priori_period`); None without
-        route laws, with delays, or for systems without a rate bound.
-    failure : Failure or None
-        Why the execution failed (the run is then the part up to the failure).
-    timings : dict
-        Seconds per stage.
-    """
-
-    problem: Problem
-    status: Status
-    aut: BuchiAutomaton
-    abstraction: Abstraction | None = None
-    planning: Any = None
-    segments: SegmentedPlan | None = None
-    run: Run | None = None
-    verification: Verification | None = None
-    baseline: PeriodicBaseline | None = None
-    a_priori_period: float | None = None
-    failure: Failure | None = None
-    timings: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def reason(self) -> str:
-        """Why the status is what it is, in one sentence."""
-        if self.failure is not None:
-            return f"the execution failed ({self.failure.cause}): {self.failure.message}"
-        if self.verification is not None:
-            return self.verification.reason
-        if self.planning is not None and self.planning.plan is None:
-            return "no plan exists on this abstraction"
-        return ""
-
-
 def _check_time(problem: Problem, start: float, stage: str) -> None:
     limit = problem.limits.time_limit
     if limit is not None and time.perf_counter() - start > limit:
@@ -464,8 +368,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
 
         run, failure = _simulated(stage, rerun)
         if failure is None:
-            bound = _given_feedback_delta_bound(problem)
-            verification = stage("monitoring", lambda: verify(problem, run, trigger_bound=bound))
+            verification = stage("monitoring", lambda: verify(problem, run))
     if failure is not None:
         timings["total"] = time.perf_counter() - start
         return Solution(
@@ -514,13 +417,6 @@ def _simulated(stage: Callable[[str, Callable[[], Any]], Any], rerun: Callable[[
         return stage("simulation", rerun), None
     except ExecutionFailure as exc:  # the run up to the failure (None if it failed at once)
         return exc.run, Failure(stage="simulation", cause=exc.cause, message=str(exc))
-
-
-def _given_feedback_delta_bound(problem: Problem) -> float | None:
-    """The ‖δ‖ bound the given feedback's trigger enforces (a δ-trigger, no delays)."""
-    assert problem.feedback is not None
-    trig = trigger_design(problem).for_law(problem.dyn, problem.feedback, 0.0, problem.x0)
-    return delta_bound(trig, _delays(problem))
 
 
 def _a_priori_period(problem: Problem, segments: SegmentedPlan) -> float | None:

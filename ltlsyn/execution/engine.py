@@ -60,7 +60,7 @@ from ltlsyn.execution.delays import DelayModel
 from ltlsyn.execution.runs import DenseTrajectory, LegRecord, Run
 from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.trigger_design import TriggerDesign
-from ltlsyn.execution.triggers import EventFunction, Trigger
+from ltlsyn.execution.triggers import DeltaTrigger, EventFunction, Trigger
 from ltlsyn.execution.tube import TubeCoordinates
 
 __all__ = ["Leg", "Engine"]
@@ -158,6 +158,7 @@ class Engine:
         self.applied_index = -1
         self.u_applied: np.ndarray | None = None
         self.inputs: list[np.ndarray] = []  # every input held, in the order applied
+        self.triggers: list[Trigger] = []  # every trigger that took a sample
         self.event_fn: EventFunction | None = None
         self.active_trigger: Trigger | None = None
         self.times: list[np.ndarray] = []
@@ -192,6 +193,8 @@ class Engine:
         delay = 0.0 if (self.draw is None or kind == "initial") else float(self.draw())
         if not (np.isfinite(delay) and delay >= 0.0):
             raise TriggerError(f"delay model produced {delay!r}; delays must be finite and ≥ 0")
+        if not any(trigger is seen for seen in self.triggers):
+            self.triggers.append(trigger)
         sample = _Sample(len(self.samples), t, x_e.copy(), kind, t + delay, law)
         self.samples.append(sample)
         self.event_fn = trigger.event_function(
@@ -454,6 +457,14 @@ class Engine:
             )
         return self._result(description, eps)
 
+    def _delta_bound(self) -> float | None:
+        """``sup ‖δ‖`` the triggers enforce by construction: δ-triggers only, no delays."""
+        if self.draw is not None or not self.triggers:
+            return None
+        if not all(isinstance(t, DeltaTrigger) for t in self.triggers):
+            return None
+        return max(float(t.threshold) for t in self.triggers)  # type: ignore[attr-defined]
+
     def _result(self, description: str, eps: float | None) -> Run:
         n = self.n
         times = np.concatenate(self.times) if self.times else np.zeros(0)
@@ -475,5 +486,6 @@ class Engine:
             eps=eps,
             recovered_events=self.recovered,
             held_inputs=np.array(self.inputs).reshape(len(self.inputs), -1),
+            delta_bound=self._delta_bound(),
             dense=DenseTrajectory(tuple(self.segments), n=n) if self.segments else None,
         )

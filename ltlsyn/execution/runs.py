@@ -195,6 +195,9 @@ class Run:
     held_inputs : ndarray or None, shape (K, m)
         Every input the controller held, in the order applied (the monitor's proven
         speed bound ranges over them, docs/verdicts.md).
+    delta_bound : float or None
+        ``sup_t ‖δ(t)‖`` enforced by construction: the largest threshold ε1 when every
+        sample was taken by a δ-trigger and there were no delays (docs/verdicts.md §4).
     """
 
     times: np.ndarray
@@ -212,6 +215,7 @@ class Run:
     recovered_events: int = 0
     dense: DenseTrajectory | None = field(default=None, repr=False)
     held_inputs: np.ndarray | None = field(default=None, repr=False)
+    delta_bound: float | None = None
 
     def __post_init__(self) -> None:
         for name, ndim in (

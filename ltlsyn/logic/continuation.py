@@ -19,7 +19,7 @@ the future.
 Examples
 --------
 >>> c = Continuation.settled(LetterConstraint(true=frozenset({"a"})), reason="stays in a")
->>> c.constraints[0].allows({"a", "b"}), c.constraints[0].allows(set())
+>>> c.cycle[0].allows({"a", "b"}), c.cycle[0].allows(set())
 (True, False)
 """
 

@@ -21,7 +21,6 @@ from ltlsyn.verification.checks import (
     WORKSPACE_MARGIN,
     TrajectoryVerdict,
     Verification,
-    delta_bound,
     verify,
 )
 from ltlsyn.verification.plan_words import cell_constraint, plan_continuation
@@ -39,7 +38,6 @@ __all__ = [
     "Verification",
     "TrajectoryVerdict",
     "WORKSPACE_MARGIN",
-    "delta_bound",
     "plan_continuation",
     "cell_constraint",
     "settle",

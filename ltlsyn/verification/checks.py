@@ -37,7 +37,6 @@ import numpy as np
 
 from ltlsyn.exceptions import SimulationError
 from ltlsyn.execution.runs import Run
-from ltlsyn.execution.triggers import DeltaTrigger
 from ltlsyn.logic.continuation import Continuation
 from ltlsyn.logic.spot.decisions import verdict_after
 from ltlsyn.monitor import Membership, Timeline, membership, timeline
@@ -292,7 +291,8 @@ def verify(
         Start of the last simulated lap of the plan's cycle: the naive periodic part
         reported for comparison (default: the final label).
     trigger_bound : float, optional
-        A bound on ``‖δ‖`` the trigger enforces (the δ-trigger's ε1, without delays).
+        A bound on ``‖δ‖`` the trigger enforces; default :attr:`Run.delta_bound`
+        (the δ-trigger's ε1, without delays).
     """
     box, _ = _widened(problem)
     states = _dense(run, "states")
@@ -312,7 +312,7 @@ def verify(
             run.states[-1],
             held=_held_after(run),
             memberships=mems,
-            trigger_bound=trigger_bound,
+            trigger_bound=trigger_bound if trigger_bound is not None else run.delta_bound,
         )
 
     trajectory = _check_trajectory(
@@ -362,10 +362,3 @@ def verify(
         cycle=cycle,
         reference=reference,
     )
-
-
-def delta_bound(trigger: object, delays: object) -> float | None:
-    """The ``‖δ‖`` bound a trigger enforces by construction: a δ-trigger's ε1, no delays."""
-    if delays is None and isinstance(trigger, DeltaTrigger):
-        return float(trigger.threshold)
-    return None

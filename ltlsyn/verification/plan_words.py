@@ -23,8 +23,8 @@ Examples
 >>> a = ltlsyn.abstract(problem)
 >>> plan = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem)).plan
 >>> cont = plan_continuation(problem, a.fts, plan, in_cycle=True)
->>> len(cont.cycle) >= 2, cont.lead == ()
-(True, True)
+>>> [c.describe() for c in cont.cycle]
+['a & !w1 & !w2', '!w1 & !w2', 'b & !w1 & !w2', '!w1 & !w2']
 """
 
 from __future__ import annotations
@@ -48,8 +48,8 @@ def cell_constraint(problem: Problem, label: Iterable[str]) -> LetterConstraint:
     >>> import ltlsyn
     >>> problem = ltlsyn.load_problem("models/paper_example2.toml")
     >>> sorted(problem.robust.atoms)
-    ['r1_in', 'r2_in', 'r3_near']
-    >>> cell_constraint(problem, {"r1_in"}).describe()
+    ['r1_in', 'r2_in', 'r2_near', 'r3_near']
+    >>> cell_constraint(problem, {"r1_in", "r2_near"}).describe()
     'r1 & !r3'
     """
     lab = set(label)

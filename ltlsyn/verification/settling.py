@@ -36,10 +36,17 @@ Examples
 >>> from ltlsyn.monitor import membership
 >>> problem = ltlsyn.load_problem("models/paper_example1.toml")
 >>> run = ltlsyn.execute(problem)
->>> found = settle(problem, run.states[-1], held=run.sample_states[-1:],
+>>> found = settle(problem, run.states[-1], held=run.sample_states[-1:], trigger_bound=0.05,
 ...                memberships=[membership("r1", problem.regions["r1"])])
 >>> found.constraint.describe(), bool(found.radius < 0.1)
 ('r1', True)
+
+Without the δ-trigger's bound the sample held since t ≈ 1 must lie in the set too,
+and no set that small holds it:
+
+>>> settle(problem, run.states[-1], held=run.sample_states[-1:],
+...        memberships=[membership("r1", problem.regions["r1"])]).reason[:30]
+'no sublevel set of the lineari'
 """
 
 from __future__ import annotations

@@ -97,7 +97,7 @@ def test_plan_word_satisfies_robust_formula(solved):
     name, _, sol = solved
     _, robust = FORMULAS[name]
     if robust is None:  # a given feedback: no plan
-        assert sol.planning is None and sol.verification.reference_robust
+        assert sol.planning is None and sol.verification.reference_status == "satisfied"
         return
     plan, fts = sol.planning.plan, sol.abstraction.fts
     labels = fts.labels

@@ -10,7 +10,7 @@ from abstraction.certify.fts import FTS
 from abstraction.dynamics.function_law import FunctionLaw
 from abstraction.dynamics.laws import AffineLaw
 from abstraction.dynamics.systems import InputAffine, single_integrator
-from ltlsyn.exceptions import SimulationError, TriggerError, ZenoError
+from ltlsyn.exceptions import ExecutionFailure, SimulationError, TriggerError, ZenoError
 from ltlsyn.execution.baseline import periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
 from ltlsyn.execution.linearization import estimate_constants
@@ -142,8 +142,8 @@ def test_zeno_guard_names_time_and_state():
     dyn, law, _ = example1()
     trig = DeltaTrigger(threshold=1e-12)
     with pytest.raises(
-        ZenoError, match=r"inter-event time .* < zeno_floor 0\.001 at t = .*x_e = \["
-    ):
+        ExecutionFailure, match=r"inter-event time .* < zeno_floor 0\.001 at t = .*x_e = \["
+    ) as info:
         simulate(
             dyn,
             law,
@@ -152,6 +152,9 @@ def test_zeno_guard_names_time_and_state():
             horizon=1.0,
             options=SimulationOptions(zeno_floor=1e-3),
         )
+    # a failed execution: the cause is named and the run up to it is kept
+    assert info.value.cause == "zeno" and isinstance(info.value.__cause__, ZenoError)
+    assert info.value.run is not None and info.value.run.times[-1] > 0
 
 
 def test_state_difference_trigger_at_an_equilibrium_is_not_zeno():

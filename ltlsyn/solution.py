@@ -1,0 +1,126 @@
+"""The results of :func:`ltlsyn.solve`, stage by stage: :class:`Solution` and its parts.
+
+:class:`Abstraction` (stage 1), :class:`Failure` (why an execution failed) and
+:class:`Solution` (everything, with the status and its reason) are data only; the
+algorithms that make them are in :mod:`ltlsyn.pipeline`.
+
+Examples
+--------
+>>> import ltlsyn
+>>> sol = ltlsyn.solve(ltlsyn.load_problem("models/paper_example1.toml"), baseline=False)
+>>> isinstance(sol, Solution), sol.failure is None, sol.reason.startswith("the prefix")
+(True, True, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from abstraction.certify.fts import FTS
+from abstraction.geometry.polytopes import Polytope
+from abstraction.partition.simplicial import Partition
+from ltlsyn.execution.baseline import PeriodicBaseline
+from ltlsyn.execution.runs import Run
+from ltlsyn.logic.automaton import BuchiAutomaton
+from ltlsyn.planning.segments import SegmentedPlan
+from ltlsyn.problem import Problem
+from ltlsyn.status import Status
+from ltlsyn.verification import Verification
+
+__all__ = ["Abstraction", "Failure", "Solution"]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Abstraction:
+    """The ε-robust abstraction of a problem.
+
+    Attributes
+    ----------
+    workspace : Polytope
+        The workspace contracted by the margin.
+    robust_regions : dict
+        Robust atom name → its polytope (contracted or expanded region).
+    partition : Partition
+    fts : FTS
+        Cells, labels (robust atom names), certified transitions and laws.
+    cell_size : float
+        The partition's ``max_cell_size``.
+    seconds : float
+    """
+
+    workspace: Polytope
+    robust_regions: dict[str, Polytope]
+    partition: Partition
+    fts: FTS
+    cell_size: float
+    seconds: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Failure:
+    """Why an execution failed: the stage, what failed, and the message.
+
+    Examples
+    --------
+    >>> Failure(stage="simulation", cause="deadline", message="step 3 ...").cause
+    'deadline'
+    """
+
+    stage: str
+    cause: str
+    message: str
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Solution:
+    """Everything :func:`solve` produced, stage by stage.
+
+    Attributes
+    ----------
+    problem : Problem
+    status : Status
+    abstraction : Abstraction or None
+        None for a given global feedback.
+    aut : BuchiAutomaton
+    planning : Planning or None
+        The product and the plan (or why there is none).
+    segments : SegmentedPlan or None
+        The plan's route segments and their laws (``[planner] laws = "route"``).
+    run : Run or None
+    verification : Verification or None
+    baseline : PeriodicBaseline or None
+        Periodic sampling with the same tube error, for comparison.
+    a_priori_period : float or None
+        The sampling period the route laws' bounds prove to keep the tube, before
+        any run (:func:`~ltlsyn.execution.apriori.a_priori_period`); None without
+        route laws, with delays, or for systems without a rate bound.
+    failure : Failure or None
+        Why the execution failed (the run is then the part up to the failure).
+    timings : dict
+        Seconds per stage.
+    """
+
+    problem: Problem
+    status: Status
+    aut: BuchiAutomaton
+    abstraction: Abstraction | None = None
+    planning: Any = None
+    segments: SegmentedPlan | None = None
+    run: Run | None = None
+    verification: Verification | None = None
+    baseline: PeriodicBaseline | None = None
+    a_priori_period: float | None = None
+    failure: Failure | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def reason(self) -> str:
+        """Why the status is what it is, in one sentence."""
+        if self.failure is not None:
+            return f"the execution failed ({self.failure.cause}): {self.failure.message}"
+        if self.verification is not None:
+            return self.verification.reason
+        if self.planning is not None and self.planning.plan is None:
+            return "no plan exists on this abstraction"
+        return ""
