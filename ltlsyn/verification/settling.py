@@ -58,6 +58,7 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 from scipy.optimize import root
 
+from abstraction.exceptions import AbstractionError
 from ltlsyn.logic.continuation import LetterConstraint
 from ltlsyn.monitor import Membership
 from ltlsyn.problem import Problem
@@ -163,7 +164,10 @@ def settle(
     if not dyn.time_invariant:
         return NotSettled("the closed loop is time-varying: no equilibrium to settle at")
     x_end = np.asarray(x_end, dtype=float)
-    sol = root(lambda x: _closed_loop(problem, x), x_end, method="hybr", tol=1e-14)
+    try:
+        sol = root(lambda x: _closed_loop(problem, x), x_end, method="hybr", tol=1e-14)
+    except (AbstractionError, ArithmeticError, ValueError):  # the search left the model's domain
+        return NotSettled("no equilibrium of the closed loop was found near the final state")
     x_star = np.asarray(sol.x, dtype=float)
     if not (sol.success and np.all(np.isfinite(x_star))):
         return NotSettled("no equilibrium of the closed loop was found near the final state")

@@ -47,35 +47,43 @@ def problem_of(data: dict[str, Any]) -> ltlsyn.Problem:
 
 FORMULAS = ["F G a", "F G !a", "G !a", "F a", "G F a", "!a U a", "F a & F G !a", "G (a -> F !a)"]
 
-coefficient = st.floats(-1.5, 1.5, allow_nan=False).map(lambda v: round(v, 3))
+coefficient = st.floats(-1.0, 1.0, allow_nan=False).map(lambda v: round(v, 3))
+rate = st.floats(0.3, 1.5, allow_nan=False).map(lambda v: round(v, 3))
 
 
 @st.composite
 def given_feedback_models(draw: st.DrawFn) -> dict[str, Any]:
-    """A random 2-D input-affine system with a polynomial drift, one input and a linear feedback."""
-    a = [[draw(coefficient) for _ in range(2)] for _ in range(2)]
-    q = [draw(coefficient) * 0.3 for _ in range(2)]
+    """A random 2-D input-affine system, mostly stable near an equilibrium, with a feedback.
+
+    Drift: a damped rotation plus a quadratic term and an offset (so the equilibrium
+    moves); one input field (constant or state-dependent); a linear feedback.  The
+    region ``a`` is a random box; the formula one of :data:`FORMULAS`.
+    """
+    decay, spin = draw(rate), draw(coefficient)
+    q = [round(draw(coefficient) * 0.3, 3) for _ in range(2)]
+    c = [round(draw(coefficient) * 0.5, 3) for _ in range(2)]
     b = [draw(coefficient) for _ in range(2)]
-    k = [draw(coefficient) * 2 for _ in range(2)]
+    k = [round(draw(coefficient) * 0.5, 3) for _ in range(2)]
     f0 = [
-        f"({a[0][0]})*x1 + ({a[0][1]})*x2 + ({q[0]})*x2^2",
-        f"({a[1][0]})*x1 + ({a[1][1]})*x2 + ({q[1]})*x1*x2",
+        f"-({decay})*x1 + ({spin})*x2 + ({q[0]})*x2^2 + ({c[0]})",
+        f"-({spin})*x1 - ({decay})*x2 + ({q[1]})*x1*x2 + ({c[1]})",
     ]
-    cx, cy = draw(st.floats(-1.2, 1.2)), draw(st.floats(-1.2, 1.2))
-    half = draw(st.floats(0.2, 0.8))
+    field = [str(b[0]), str(b[1])] if draw(st.booleans()) else [str(b[0]), f"({b[1]})*x1"]
+    cx, cy = round(draw(st.floats(-1.2, 1.2)), 3), round(draw(st.floats(-1.2, 1.2)), 3)
+    half = round(draw(st.floats(0.15, 0.8)), 3)
     x0 = [round(draw(st.floats(-1.8, 1.8)), 3), round(draw(st.floats(-1.8, 1.8)), 3)]
     return {
         "name": "random-given-feedback",
         "spec": {"formula": draw(st.sampled_from(FORMULAS)), "epsilon": 0.05},
-        "workspace": {"box": [[-2.5, 2.5], [-2.5, 2.5]]},
+        "workspace": {"box": [[-3, 3], [-3, 3]]},
         "regions": {"a": {"box": [[cx - half, cx + half], [cy - half, cy + half]]}},
         "dynamics": {
             "kind": "input_affine",
             "f0": f0,
-            "f": [[str(b[0]), str(b[1])]],
+            "f": [field],
             "feedback": [f"({k[0]})*x1 + ({k[1]})*x2"],
         },
         "initial": {"state": x0},
         "trigger": {"kind": "delta", "constants": "unit"},
-        "simulation": {"horizon": 4.0},
+        "simulation": {"horizon": 6.0, "zeno_floor": 1e-3},
     }

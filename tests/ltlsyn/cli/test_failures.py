@@ -1,0 +1,127 @@
+"""Every failure is a report: failed executions exit 1, internal errors 5, inconclusive 4.
+
+docs/verdicts.md §1 and §6; the exit codes of :mod:`ltlsyn.cli.commands`.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+import ltlsyn.execution.simulation as simulation
+import ltlsyn.pipeline as pipeline
+from ltlsyn.cli import main
+from tests.paths import REPO
+
+MODELS = REPO / "models"
+
+
+def cell_law_model(tmp_path: Path, name: str, *, state: str | None = None) -> Path:
+    """A shipped model with per-cell laws and the δ-trigger (optionally another start)."""
+    text = (MODELS / f"{name}.toml").read_text()
+    text = re.sub(r'kind = "dynamic_delta"', 'kind = "delta"', text)
+    if state is not None:
+        text = re.sub(r"(?m)^state = .*$", f"state = {state}", text)
+    if "[planner]" in text:
+        text = text.replace("[planner]", '[planner]\nlaws = "cell"', 1)
+    else:
+        text += '\n[planner]\nlaws = "cell"\n'
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+def report(out: Path) -> dict:
+    return json.loads((out / "report.json").read_text())
+
+
+def test_a_step_that_misses_its_deadline_exits_1_with_the_report(tmp_path, monkeypatch, capsys):
+    # every step gets a time bound far below the time it needs: the first one misses it
+    monkeypatch.setattr(simulation, "_step_time_limit", lambda *args: 0.05)
+    out = tmp_path / "out"
+    code = main(
+        [
+            "solve",
+            str(cell_law_model(tmp_path, "reach_avoid_affine")),
+            "--out",
+            str(out),
+            "--no-figures",
+            "--no-baseline",
+        ]
+    )
+    captured = capsys.readouterr()
+    assert code == 1 and captured.err == ""
+    data = report(out)
+    assert data["status"] == "violated" and data["failure"]["cause"] == "deadline"
+    assert "did not cross its exit facet" in data["failure"]["message"]
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert len(rows) > 2 and float(rows[-1].split(",")[0]) == pytest.approx(0.05, abs=1e-9)
+
+
+def test_an_internal_error_exits_5_with_a_report_naming_the_stage(tmp_path, monkeypatch, capsys):
+    def broken(problem, *, progress, baseline):
+        progress("planning")
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(pipeline, "solve", broken)
+    out = tmp_path / "out"
+    code = main(["solve", str(MODELS / "paper_example1.toml"), "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 5 and err.count("\n") == 1
+    assert err.startswith("ltlsyn: internal error: RuntimeError: boom") and "--debug" in err
+    data = report(out)
+    assert data["status"] == "error" and data["error"]["stage"] == "planning"
+    assert data["error"]["type"] == "RuntimeError" and not data["error"]["bad_input"]
+    with pytest.raises(RuntimeError, match="boom"):
+        main(["solve", str(MODELS / "paper_example1.toml"), "--out", str(out), "--debug"])
+
+
+def test_the_limit_cycle_exits_4_inconclusive(tmp_path, capsys):
+    from tests.ltlsyn.verification.models import LIMIT_CYCLE
+
+    lines = [
+        'name = "limit-cycle"',
+        "[spec]",
+        'formula = "F G !a"',
+        "epsilon = 0.05",
+        "[workspace]",
+        "box = [[-2, 2], [-2, 2]]",
+        "[regions.a]",
+        "box = [[-0.3, 0.3], [0.7, 1.3]]",
+        "[dynamics]",
+        'kind = "input_affine"',
+        f"f0 = {json.dumps(LIMIT_CYCLE['dynamics']['f0'])}",
+        'f = [["1", "0"]]',
+        'feedback = ["-0.1*x1"]',
+        "[initial]",
+        "state = [1, 0]",
+        "[trigger]",
+        'kind = "delta"',
+        "constants = { c1 = 1.0, c2 = 1.0, c3 = 0.02, c4 = 1.0 }",
+        "[simulation]",
+        "horizon = 18.0",
+    ]
+    model = tmp_path / "limit_cycle.toml"
+    model.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    code = main(["solve", str(model), "--out", str(out), "--no-figures", "--no-baseline"])
+    stdout = capsys.readouterr().out
+    assert code == 4 and "inconclusive" in stdout
+    data = report(out)
+    assert data["status"] == "inconclusive" and "equilibrium" in data["reason"]
+
+
+@pytest.mark.slow
+def test_the_sliver_start_of_the_3d_model_is_a_failed_run_not_a_traceback(tmp_path, capsys):
+    # issue 14: this start's first cell law has a log-norm of 1.2e4 over a 104 s bound
+    model = cell_law_model(tmp_path, "single_integrator_3d", state="[0.975, 3.111863, 2.100018]")
+    out = tmp_path / "out"
+    code = main(["solve", str(model), "--out", str(out), "--no-figures", "--no-baseline"])
+    captured = capsys.readouterr()
+    assert code in (0, 1) and "Traceback" not in captured.err
+    data = report(out)
+    if code == 1:
+        assert data["failure"]["cause"] == "sliver_law" and "sliver" in data["failure"]["message"]

@@ -1,0 +1,145 @@
+"""The three-valued verdict (docs/verdicts.md): never satisfied without a proof.
+
+Regressions of issue 14 — the limit cycle through ``a`` under ``F G !a`` and
+``F G a``, a trajectory that leaves the workspace, a proven speed bound that is
+checked against the model's own vector field — and the property: whenever a
+random given-feedback model is reported satisfied, a ten times longer
+re-simulation at a tighter tolerance confirms it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+import ltlsyn
+from ltlsyn.execution.settings import SimulationOptions
+from ltlsyn.logic.spot import accepts_word
+from ltlsyn.monitor import membership
+from ltlsyn.status import Status
+from ltlsyn.verification import SpeedKind, states_speed, verify
+from tests.ltlsyn.verification.models import (
+    LIMIT_CYCLE,
+    given_feedback_models,
+    problem_of,
+    with_changes,
+)
+
+
+@pytest.mark.parametrize("formula", ["F G !a", "F G a"])
+def test_the_limit_cycle_through_a_is_never_satisfied(formula):
+    problem = problem_of(with_changes(LIMIT_CYCLE, spec__formula=formula))
+    sol = ltlsyn.solve(problem, baseline=False)
+    # the trajectory is on the unit circle, which passes through a forever
+    long = ltlsyn.execute(
+        dataclasses.replace(
+            problem, simulation=dataclasses.replace(problem.simulation, horizon=200.0)
+        )
+    )
+    inside = membership("a", problem.regions["a"])(long.states) <= 0
+    entries = int(np.sum(inside[1:] & ~inside[:-1]))
+    assert entries >= 20  # an independent look at the truth: it keeps coming back
+    assert sol.status is Status.INCONCLUSIVE
+    assert "equilibrium" in sol.verification.trajectory.reason
+
+
+def test_a_given_feedback_that_settles_is_satisfied_and_stays_settled():
+    problem = ltlsyn.load_problem("models/paper_example1.toml")
+    sol = ltlsyn.solve(problem, baseline=False)
+    found = sol.verification.trajectory.settlement
+    assert sol.status is Status.SATISFIED and found is not None
+    assert found.constraint.true == {"r1"}
+    # the invariance claim, checked: ten times longer, at a tighter tolerance
+    sim = dataclasses.replace(problem.simulation, horizon=150.0, rtol=1e-10, atol=1e-12)
+    long = ltlsyn.execute(dataclasses.replace(problem, simulation=sim))
+    after = long.states[long.times >= problem.simulation.horizon]
+    e = after - found.equilibrium
+    assert np.all(np.einsum("ij,jk,ik->i", e, found.P, e) <= found.level * (1 + 1e-6))
+
+
+def test_leaving_the_workspace_is_a_violation():
+    data = with_changes(
+        LIMIT_CYCLE,
+        dynamics__f0=["1.0", "0.0"],
+        dynamics__feedback=["0.0"],
+        spec__formula="F G !a",
+        simulation__horizon=4.0,
+    )
+    sol = ltlsyn.solve(problem_of(data), baseline=False)
+    traj = sol.verification.trajectory
+    assert sol.status is Status.VIOLATED
+    assert traj.left_workspace == pytest.approx(1.0, abs=1e-6)  # x1 = 1 + t reaches 2 at t = 1
+
+
+@pytest.mark.parametrize("model", ["paper_example1", "reach_avoid_affine", "patrol_rooms"])
+def test_the_proven_speed_bound_is_above_the_vector_field_along_the_run(model):
+    problem = ltlsyn.load_problem(f"models/{model}.toml")
+    sol = ltlsyn.solve(problem, baseline=False)
+    run = sol.run
+    bound = states_speed(problem, run, problem.workspace.bbox)
+    assert bound.kind is SpeedKind.PROVEN
+    # the speed the dynamics give at the run's states with the inputs actually held
+    dense = run.dense
+    t = np.linspace(run.times[0], run.times[-1], 20_000)
+    x = dense.states(t)
+    speeds = []
+    for u in np.unique(run.held_inputs, axis=0):
+        v = np.array([problem.dyn.rhs(0.0, xi, u) for xi in x[::50]])
+        speeds.append(np.linalg.norm(problem.position(v), axis=1).max())
+    assert max(speeds) <= bound.value
+    assert sol.verification.trajectory.speed.kind is SpeedKind.PROVEN
+
+
+def test_an_estimated_speed_bound_never_gives_satisfied(monkeypatch):
+    import ltlsyn.verification.checks as checks
+    from ltlsyn.verification.speed import SpeedBound
+
+    def estimated(problem, run, box):
+        return SpeedBound(value=10.0, kind=SpeedKind.ESTIMATED, source="test")
+
+    monkeypatch.setattr(checks, "states_speed", estimated)
+    problem = ltlsyn.load_problem("models/paper_example1.toml")
+    check = verify(problem, ltlsyn.execute(problem))
+    assert check.trajectory.status is Status.INCONCLUSIVE
+    assert "estimate" in check.trajectory.reason
+
+
+def _labels(problem, run, t_from):
+    """Labels of the long run on a fine grid: an independent reading (no crossing search)."""
+    t = np.linspace(run.times[0], run.times[-1], 60_000)
+    pos = problem.position(run.dense.states(t))
+    mems = [membership(n, problem.regions[n]) for n in sorted(problem.formula.atoms)]
+    inside = np.stack([m(pos) <= 0 for m in mems], axis=1)
+    letters = [
+        frozenset(m.name for m, flag in zip(mems, row, strict=True) if flag) for row in inside
+    ]
+    word = [w for k, w in enumerate(letters) if k == 0 or w != letters[k - 1]]
+    late = [w for tk, w in zip(t, letters, strict=True) if tk >= t_from]
+    return word, late
+
+
+@pytest.mark.slow
+@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+@given(given_feedback_models())
+def test_a_satisfied_given_feedback_holds_over_ten_times_the_horizon(data):
+    try:
+        problem = problem_of(data)
+        sol = ltlsyn.solve(problem, baseline=False)
+    except ltlsyn.exceptions.LtlsynError:  # a start on a region's boundary, a blow-up: no verdict
+        return
+    if sol.status is not Status.SATISFIED:
+        return
+    horizon = problem.simulation.horizon
+    sim = dataclasses.replace(problem.simulation, horizon=10 * horizon, rtol=1e-10, atol=1e-12)
+    long = ltlsyn.execute(
+        dataclasses.replace(problem, simulation=sim),
+        options=SimulationOptions(rtol=1e-10, atol=1e-12, zeno_floor=1e-4),
+    )
+    word, late = _labels(problem, long, horizon)
+    assert accepts_word(problem.formula.text, word, [word[-1]])
+    found = sol.verification.trajectory.settlement
+    if found is not None:
+        assert all(found.constraint.allows(w) for w in late)
