@@ -47,8 +47,6 @@ from abstraction.partition.construction import build_partition
 from ltlsyn.exceptions import ExecutionFailure, ResourceLimitError, SimulationError
 from ltlsyn.execution.apriori import a_priori_period, segment_sampling
 from ltlsyn.execution.baseline import periodic_baseline
-from ltlsyn.execution.delays import ConstantDelay, UniformDelay
-from ltlsyn.execution.lyapunov import LyapunovConstants
 from ltlsyn.execution.routes import simulate_route
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.settings import SimulationOptions
@@ -57,11 +55,14 @@ from ltlsyn.execution.trigger_design import TriggerDesign
 from ltlsyn.execution.triggers import PeriodicTrigger, Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
 from ltlsyn.logic.spot.translation import translate
-from ltlsyn.options import ConstantsChoice, LawKind, TriggerKind
+from ltlsyn.options import LawKind, TriggerKind
 from ltlsyn.planning.cutting import cut_plan
 from ltlsyn.planning.plans import Plan
 from ltlsyn.planning.segments import SegmentedPlan
 from ltlsyn.problem import Problem
+from ltlsyn.run_setup import delay_model as _delays
+from ltlsyn.run_setup import delay_tolerant, trigger_design
+from ltlsyn.run_setup import solver_options as _options
 from ltlsyn.solution import Abstraction, Failure, Solution
 from ltlsyn.status import Status
 from ltlsyn.verification import plan_continuation, verify
@@ -158,29 +159,6 @@ def route_laws(problem: Problem, abstraction: Abstraction, plan: Plan) -> Segmen
     return cut_plan(plan, abstraction.partition, problem.dyn, options=options, domain=(ws.A, ws.b))
 
 
-def trigger_design(problem: Problem) -> TriggerDesign:
-    """The trigger the problem asks for (``[trigger]`` of its model)."""
-    spec = problem.trigger
-    constants: ConstantsChoice | LyapunovConstants
-    if isinstance(spec.constants, tuple):
-        c1, c2, c3, c4 = spec.constants
-        constants = LyapunovConstants(c1=c1, c2=c2, c3=c3, c4=c4, source="user")
-    else:
-        constants = spec.constants
-    lo, hi = problem.workspace.bbox.T
-    extra = problem.dyn.n - lo.size  # the unicycle's heading: its Lipschitz bounds are 2π-periodic
-    lo = np.r_[lo, np.full(extra, -np.pi)]
-    hi = np.r_[hi, np.full(extra, np.pi)]
-    return TriggerDesign(
-        kind=spec.kind,
-        eps=float(problem.eps),
-        constants=constants,
-        period=spec.period,
-        lo=lo,
-        hi=hi,
-    )
-
-
 def _as_design(problem: Problem, trigger: Trigger) -> TriggerDesign:
     """A periodic trigger as the design of a route run (the only fixed trigger one takes)."""
     if not isinstance(trigger, PeriodicTrigger):
@@ -190,20 +168,6 @@ def _as_design(problem: Problem, trigger: Trigger) -> TriggerDesign:
     return dataclasses.replace(
         trigger_design(problem), kind=TriggerKind.PERIODIC, period=trigger.period
     )
-
-
-def _delays(problem: Problem) -> Any:
-    d = problem.simulation.delay
-    if d.kind == "constant":
-        return ConstantDelay(delay=d.value)
-    if d.kind == "random":
-        return UniformDelay(high=d.value, seed=d.seed)
-    return None
-
-
-def _options(problem: Problem) -> SimulationOptions:
-    sim = problem.simulation
-    return SimulationOptions(rtol=sim.rtol, atol=sim.atol, zeno_floor=sim.zeno_floor)
 
 
 def _screening_options(opts: SimulationOptions) -> SimulationOptions:
@@ -236,7 +200,11 @@ def execute(
     if problem.feedback is not None:
         trig = design
         if isinstance(design, TriggerDesign):
-            trig = design.for_law(problem.dyn, problem.feedback, 0.0, problem.x0)
+            trig = design.for_law(
+                problem.dyn, problem.feedback, 0.0, problem.x0, horizon=problem.simulation.horizon
+            )
+            if _delays(problem) is not None:
+                trig = delay_tolerant(problem, trig)
         return simulate(
             problem.dyn,
             problem.feedback,

@@ -55,6 +55,13 @@ ALLOWED = {
         "ltlsyn.execution",
         "ltlsyn.monitor",
     ),
+    "ltlsyn.run_setup": (
+        "abstraction",
+        "ltlsyn.exceptions",
+        "ltlsyn.options",
+        "ltlsyn.problem",
+        "ltlsyn.execution",
+    ),
     "ltlsyn.solution": (
         "abstraction",
         "ltlsyn.status",
@@ -76,6 +83,7 @@ ALLOWED = {
         "ltlsyn.monitor",
         "ltlsyn.verification",
         "ltlsyn.solution",
+        "ltlsyn.run_setup",
     ),
     "ltlsyn.io": (
         "abstraction",
@@ -89,6 +97,7 @@ ALLOWED = {
         "ltlsyn.monitor",
         "ltlsyn.verification",
         "ltlsyn.solution",
+        "ltlsyn.run_setup",
         "ltlsyn.pipeline",
     ),
     "ltlsyn.cli": ("abstraction", "ltlsyn"),

@@ -140,14 +140,16 @@ def kappa_bound(
     hi: Any,
     *,
     t: float = 0.0,
+    time_span: float = 0.0,
     coordinates: TubeCoordinates | None = None,
     grid: int = 9,
 ) -> float:
-    """``κ = max_i L_γ^i · sup_Ω Σ_i ‖f_i(t, x)‖`` over the box Ω = ``[lo, hi]``.
+    """``κ = max_i L_γ^i · sup_Ω Σ_i ‖f_i(s, x)‖`` over the box Ω = ``[lo, hi]``.
 
     The supremum is taken over a ``grid``-per-axis grid that includes the box's
     vertices: exact when ``Σ‖f_i‖`` is convex on the box (affine ``f_i``), otherwise an
-    estimate.  Evaluated at the time ``t``; for time-varying fields give κ yourself.
+    estimate.  For time-varying fields (``dyn.time_invariant`` false) it is taken over
+    ``grid`` times of ``[t, t + time_span]`` as well (the step's or the run's span).
 
     Examples
     --------
@@ -163,10 +165,18 @@ def kappa_bound(
     if grid < 2:
         raise TriggerError("kappa_bound: grid must be ≥ 2 (it includes the vertices)")
     axes = [np.linspace(a, b, grid) for a, b in zip(lo, hi, strict=True)]
+    varying = not getattr(dyn, "time_invariant", True)
+    if varying and not (math.isfinite(time_span) and time_span > 0.0):
+        raise TriggerError(
+            "kappa_bound: the input fields vary with time; give the time span the trigger "
+            "must cover (time_span > 0, e.g. the horizon)"
+        )
+    times = np.linspace(t, t + time_span, grid) if varying else np.array([t])
     best = 0.0
-    for point in itertools.product(*axes):
-        fields = np.asarray(coords.input_fields(dyn, t, np.array(point)), dtype=float)
-        best = max(best, float(np.linalg.norm(fields, axis=0).sum()))
+    for s in times:
+        for point in itertools.product(*axes):
+            fields = np.asarray(coords.input_fields(dyn, float(s), np.array(point)), dtype=float)
+            best = max(best, float(np.linalg.norm(fields, axis=0).sum()))
     l_gamma = _lipschitz_tuple(law.lipschitz, "kappa_bound")
     return max(l_gamma) * best
 
@@ -181,6 +191,8 @@ def kappa_trigger(
     hi: Any,
     coordinates: TubeCoordinates | None = None,
     grid: int = 9,
+    t: float = 0.0,
+    time_span: float = 0.0,
 ) -> KappaTrigger:
     """The κ-trigger for ``law`` on the box ``[lo, hi]`` (see :func:`kappa_bound`).
 
@@ -196,7 +208,9 @@ def kappa_trigger(
     c = _constants(constants, "kappa_trigger")
     # κ = 0 (a constant law, or input fields that vanish): δ ≡ 0, no sample is ever
     # needed, and the trigger's radius ε1/κ is infinite
-    kappa = kappa_bound(dyn, law, lo, hi, coordinates=coordinates, grid=grid)
+    kappa = kappa_bound(
+        dyn, law, lo, hi, t=t, time_span=time_span, coordinates=coordinates, grid=grid
+    )
     return KappaTrigger(threshold=c.threshold(eps), kappa=kappa, eps=float(eps), constants=c)
 
 
@@ -415,6 +429,15 @@ class TriggerDesign:
             return state_difference_trigger(
                 dyn, law, self.eps, constants=c, lo=self.lo, hi=self.hi, coordinates=coords
             )
+        span = float(horizon) if horizon is not None and math.isfinite(horizon) else 0.0
         return kappa_trigger(
-            dyn, law, self.eps, constants=c, lo=self.lo, hi=self.hi, coordinates=coords
+            dyn,
+            law,
+            self.eps,
+            constants=c,
+            lo=self.lo,
+            hi=self.hi,
+            coordinates=coords,
+            t=float(t),
+            time_span=span,
         )
