@@ -16,7 +16,9 @@ time, so on ``[t_i, t_{i+1}]`` its minimum is at least
 An interval where that bound does not rule out a change of label (deeper than
 a tolerance :data:`DEPTH_TOLERANCE`) is bisected until it does, or until a sign
 change is found and its root located with :func:`scipy.optimize.brentq`.
-``V`` is a bound the caller passes (see :func:`speed_bound`).
+``V`` is a bound the caller passes: the verdict passes one proven from the model
+(:mod:`ltlsyn.verification.speed`); :func:`speed_bound` is an estimate from the
+trajectory, used only where nothing is proven (and then said so).
 
 The result is a :class:`Timeline`: the instants where the label changes and the
 label on each open interval between them and at each instant (a point of
@@ -93,8 +95,10 @@ def speed_bound(positions: Positions, t: np.ndarray, *, safety: float = 2.0) -> 
     """A speed bound along a trajectory from its dense output on a fine grid ``t``.
 
     The largest difference quotient between consecutive grid times, times
-    ``safety``.  This is an estimate: it is exact in the limit of a fine grid
-    and the safety factor covers the curvature between grid points.
+    ``safety``.  This is an estimate, not a proof: a motion that happens to be slow
+    at every grid point goes unseen.  The verdict uses the proven bounds of
+    :mod:`ltlsyn.verification.speed` and falls back on this only when none exists
+    (and reports a "satisfied" that rests on it as inconclusive).
     """
     x = positions(np.asarray(t, dtype=float))
     dt = np.diff(t)

@@ -143,3 +143,37 @@ def test_a_satisfied_given_feedback_holds_over_ten_times_the_horizon(data):
     found = sol.verification.trajectory.settlement
     if found is not None:
         assert all(found.constraint.allows(w) for w in late)
+
+
+def test_a_visit_that_vanishes_at_every_grid_point_is_found():
+    # issue 14: x2 = 0.3 sin(w t) enters the obstacle (x2 ≥ 0.1) and is back at 0 at every
+    # point of a 50-point grid, so a speed read off that grid is 0 and nothing would be
+    # refined; the proven bound |ẋ2| ≤ 0.3 w refines down to every visit
+    horizon, n = 0.2, 50
+    w = 2 * np.pi * (n - 1) / horizon
+    data = {
+        "name": "hidden-visit",
+        "spec": {"formula": "G !obstacle", "epsilon": 0.05},
+        "workspace": {"box": [[-2, 2], [-2, 2]]},
+        "regions": {"obstacle": {"box": [[-1, 1], [0.1, 0.5]]}},
+        "dynamics": {
+            "kind": "input_affine",
+            "f0": ["0", f"{0.3 * w}*cos({w}*t)"],
+            "f": [["0", "0"]],
+            "feedback": ["0"],
+        },
+        "initial": {"state": [0, 0]},
+        "trigger": {"kind": "delta", "constants": "unit"},
+        "simulation": {"horizon": horizon},
+    }
+    sol = ltlsyn.solve(problem_of(data), baseline=False)
+    run = sol.run
+    from ltlsyn.monitor import speed_bound
+
+    grid = np.linspace(0.0, horizon, n)
+    assert speed_bound(run.dense.states, grid) < 1e-3  # the grid sees no motion at all
+    assert sol.status is Status.VIOLATED
+    crossings = sol.verification.trajectory.timeline.times
+    assert crossings.size >= 2 * (n - 1)  # every one of the 49 visits, in and out
+    inside = run.dense.states(np.array([0.5 * (crossings[0] + crossings[1])]))[0]
+    assert inside[1] >= 0.1  # the first visit is real: the dense output is in the obstacle
