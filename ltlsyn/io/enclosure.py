@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from abstraction.dynamics.intervals import Interval, interval_function
-from ltlsyn.io.expressions import BinOp, Call, Expr, Neg, Num, Var
-from ltlsyn.io.symbolic import _simplify, derivative
+from ltlsyn.io.expressions import BinOp, Expr
+from ltlsyn.io.symbolic import _simplify, derivative, evaluate_tree
 
 __all__ = ["enclose", "ExpressionEnclosure"]
 
@@ -43,26 +43,11 @@ def enclose(expr: Expr, env: Mapping[str, Interval]) -> Interval:
     >>> bool(box.lo <= 1.0 and box.hi >= 1 + 2 * np.sin(0.1)), round(box.hi, 6)
     (True, 1.199667)
     """
-    if isinstance(expr, Num):
-        return Interval.point(expr.value)
-    if isinstance(expr, Var):
-        return env[expr.name]
-    if isinstance(expr, Neg):
-        return -enclose(expr.arg, env)
-    if isinstance(expr, Call):
-        fn: Any = interval_function(expr.func)
-        return fn(*(enclose(a, env) for a in expr.args))
-    assert isinstance(expr, BinOp)
-    a, b = enclose(expr.left, env), enclose(expr.right, env)
-    if expr.op == "+":
-        return a + b
-    if expr.op == "-":
-        return a - b
-    if expr.op == "*":
-        return a * b
-    if expr.op == "/":
-        return a / b
-    return a**b
+    return evaluate_tree(expr, env, call=_interval_call, constant=Interval.point)
+
+
+def _interval_call(name: str) -> Any:
+    return interval_function(name)
 
 
 def _env(t: tuple[float, float], lo: Any, hi: Any) -> dict[str, Interval]:

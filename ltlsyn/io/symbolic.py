@@ -8,7 +8,9 @@ come here: no text is ever executed.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import operator
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +24,7 @@ from ltlsyn.io.expressions import (
     Var,
 )
 
-__all__ = ["derivative", "compile_vector"]
+__all__ = ["derivative", "compile_vector", "evaluate_tree"]
 
 #: What evaluating a tree gives: an array of values, or one number (a constant).
 _Value = np.ndarray | np.float64
@@ -156,25 +158,56 @@ def derivative(expr: Expr, var: str) -> Expr:
     return _simplify(_d(expr, var))
 
 
-def _eval(expr: Expr, env: dict[str, _Value]) -> _Value:
+def evaluate_tree(
+    expr: Expr,
+    env: Mapping[str, Any],
+    *,
+    call: Callable[[str], Callable[..., Any]],
+    constant: Callable[[float], Any],
+) -> Any:
+    """Evaluate a tree over any values with ``+ - * / **`` (arrays, intervals …).
+
+    ``env`` maps the variables to values, ``call(name)`` gives a function's
+    implementation for those values, ``constant`` turns a number into one.
+
+    Examples
+    --------
+    >>> from ltlsyn.io.expressions import parse_expression
+    >>> e = parse_expression("2*x1 + sin(x1)", n_states=1)
+    >>> float(evaluate_tree(e, {"x1": 0.0}, call=NUMPY_FUNCTIONS.get, constant=np.float64))
+    0.0
+    """
     if isinstance(expr, Num):
-        return np.float64(expr.value)
+        return constant(expr.value)
     if isinstance(expr, Var):
         return env[expr.name]
     if isinstance(expr, Neg):
-        return -_eval(expr.arg, env)
+        return -evaluate_tree(expr.arg, env, call=call, constant=constant)
     if isinstance(expr, Call):
-        return NUMPY_FUNCTIONS[expr.func](*(_eval(a, env) for a in expr.args))
-    a, b = _eval(expr.left, env), _eval(expr.right, env)
-    if expr.op == "+":
-        return a + b
-    if expr.op == "-":
-        return a - b
-    if expr.op == "*":
-        return a * b
-    if expr.op == "/":
-        return a / b
-    return np.power(a, b)
+        args = (evaluate_tree(a, env, call=call, constant=constant) for a in expr.args)
+        return call(expr.func)(*args)
+    assert isinstance(expr, BinOp)
+    a = evaluate_tree(expr.left, env, call=call, constant=constant)
+    b = evaluate_tree(expr.right, env, call=call, constant=constant)
+    return _BINARY[expr.op](a, b)
+
+
+_BINARY: dict[str, Callable[[Any, Any], Any]] = {
+    "+": operator.add,
+    "-": operator.sub,
+    "*": operator.mul,
+    "/": operator.truediv,
+    "**": lambda a, b: np.power(a, b) if isinstance(a, np.ndarray | np.generic) else a**b,
+}
+
+
+def _numpy_function(name: str) -> Callable[..., Any]:
+    return NUMPY_FUNCTIONS[name]
+
+
+def _eval(expr: Expr, env: Mapping[str, _Value]) -> _Value:
+    value: _Value = evaluate_tree(expr, env, call=_numpy_function, constant=np.float64)
+    return value
 
 
 def compile_vector(
