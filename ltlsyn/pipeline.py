@@ -54,6 +54,7 @@ from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import TriggerDesign
 from ltlsyn.execution.triggers import PeriodicTrigger, Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
+from ltlsyn.logic.continuation import Continuation, LetterConstraint
 from ltlsyn.logic.spot.translation import translate
 from ltlsyn.options import LawKind, TriggerKind
 from ltlsyn.planning.cutting import cut_plan
@@ -320,8 +321,14 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         run, failure = _simulated(stage, rerun)
         if failure is None:
             lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
-            continuation = None
-            if problem.trigger.kind is not TriggerKind.PERIODIC:
+            continuation = Continuation(
+                cycle=(LetterConstraint(),),
+                reason=(
+                    "the trigger proves no tube bound beyond the run (periodic sampling, the "
+                    "oracle, or estimated constants), so the plan's certificates do not carry over"
+                ),
+            )
+            if run.tube_proven:
                 continuation = plan_continuation(
                     problem, abstraction.fts, plan, in_cycle=lap_start is not None
                 )

@@ -465,6 +465,20 @@ class Engine:
             return None
         return max(float(t.threshold) for t in self.triggers)  # type: ignore[attr-defined]
 
+    def _tube_proven(self) -> bool:
+        """Whether every trigger of the run proves the tube bound for all time.
+
+        Not so for periodic sampling and the oracle (``proves_tube = False``), nor
+        for constants that are estimates (the paper's unit constants, a linearization).
+        """
+        for trig in self.triggers:
+            inner = getattr(trig, "trigger", trig)  # a delay-tolerant wrapper
+            if not getattr(inner, "proves_tube", True):
+                return False
+            if getattr(getattr(inner, "constants", None), "estimated", False):
+                return False
+        return bool(self.triggers)
+
     def _result(self, description: str, eps: float | None) -> Run:
         n = self.n
         times = np.concatenate(self.times) if self.times else np.zeros(0)
@@ -487,5 +501,6 @@ class Engine:
             recovered_events=self.recovered,
             held_inputs=np.array(self.inputs).reshape(len(self.inputs), -1),
             delta_bound=self._delta_bound(),
+            tube_proven=self._tube_proven(),
             dense=DenseTrajectory(tuple(self.segments), n=n) if self.segments else None,
         )

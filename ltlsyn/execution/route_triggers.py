@@ -273,6 +273,9 @@ class OracleTrigger:
         The state dimension.
     """
 
+    #: the oracle samples by the true error; nothing is proven about the tube after a run
+    proves_tube = False
+
     bounds: SegmentBounds
     n: int
     name: str = "oracle"

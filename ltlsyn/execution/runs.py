@@ -198,6 +198,9 @@ class Run:
     delta_bound : float or None
         ``sup_t ‖δ(t)‖`` enforced by construction: the largest threshold ε1 when every
         sample was taken by a δ-trigger and there were no delays (docs/verdicts.md §4).
+    tube_proven : bool
+        Every trigger of the run proves the tube bound beyond the run (not periodic
+        sampling, not the oracle, no estimated constants; docs/verdicts.md §3).
     """
 
     times: np.ndarray
@@ -216,6 +219,7 @@ class Run:
     dense: DenseTrajectory | None = field(default=None, repr=False)
     held_inputs: np.ndarray | None = field(default=None, repr=False)
     delta_bound: float | None = None
+    tube_proven: bool = False
 
     def __post_init__(self) -> None:
         for name, ndim in (

@@ -440,6 +440,9 @@ class PeriodicTrigger:
     0.25
     """
 
+    #: a fixed period proves nothing about the tube
+    proves_tube = False
+
     period: float
     eps: float | None = None
     name: str = "periodic"
