@@ -64,6 +64,9 @@ class Enclosure(Protocol):
     @property
     def has_feedback(self) -> bool: ...  # noqa: D102
 
+    @property
+    def differentiable(self) -> bool: ...  # noqa: D102
+
     def drift_bounds(self, t: TimeSpan, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102
 
     def field_bounds(self, t: TimeSpan, lo: Any, hi: Any) -> Bounds: ...  # noqa: D102

@@ -135,7 +135,10 @@ class Interval:
                 return Interval.point(1.0)
             if k < 0:
                 return Interval.point(1.0) / self ** (-k)
-            lo, hi = self.lo**k, self.hi**k
+            try:
+                lo, hi = self.lo**k, self.hi**k
+            except OverflowError:
+                return Interval.whole()
             if k % 2 == 1:
                 return Interval._out(lo, hi)
             if self.lo <= 0.0 <= self.hi:
@@ -265,7 +268,7 @@ def _cosh(x: float) -> float:
 def _atan2(y: Interval, x: Interval) -> Interval:
     if x.lo > 0.0:
         return (y / x).atan()
-    return Interval(-math.pi, math.pi)
+    return Interval._out(-math.pi, math.pi)  # math.pi is a hair below π
 
 
 def _min(a: Interval, b: Interval) -> Interval:

@@ -57,10 +57,11 @@ from ltlsyn.exceptions import (
     ZenoError,
 )
 from ltlsyn.execution.delays import DelayModel
+from ltlsyn.execution.guarantees import delta_bound, tube_proven
 from ltlsyn.execution.runs import DenseTrajectory, LegRecord, Run
 from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.trigger_design import TriggerDesign
-from ltlsyn.execution.triggers import DeltaTrigger, EventFunction, Trigger
+from ltlsyn.execution.triggers import EventFunction, Trigger
 from ltlsyn.execution.tube import TubeCoordinates
 
 __all__ = ["Leg", "Engine"]
@@ -457,28 +458,6 @@ class Engine:
             )
         return self._result(description, eps)
 
-    def _delta_bound(self) -> float | None:
-        """``sup ‖δ‖`` the triggers enforce by construction: δ-triggers only, no delays."""
-        if self.draw is not None or not self.triggers:
-            return None
-        if not all(isinstance(t, DeltaTrigger) for t in self.triggers):
-            return None
-        return max(float(t.threshold) for t in self.triggers)  # type: ignore[attr-defined]
-
-    def _tube_proven(self) -> bool:
-        """Whether every trigger of the run proves the tube bound for all time.
-
-        Not so for periodic sampling and the oracle (``proves_tube = False``), nor
-        for constants that are estimates (the paper's unit constants, a linearization).
-        """
-        for trig in self.triggers:
-            inner = getattr(trig, "trigger", trig)  # a delay-tolerant wrapper
-            if not getattr(inner, "proves_tube", True):
-                return False
-            if getattr(getattr(inner, "constants", None), "estimated", False):
-                return False
-        return bool(self.triggers)
-
     def _result(self, description: str, eps: float | None) -> Run:
         n = self.n
         times = np.concatenate(self.times) if self.times else np.zeros(0)
@@ -500,7 +479,7 @@ class Engine:
             eps=eps,
             recovered_events=self.recovered,
             held_inputs=np.array(self.inputs).reshape(len(self.inputs), -1),
-            delta_bound=self._delta_bound(),
-            tube_proven=self._tube_proven(),
+            delta_bound=delta_bound(self.triggers, delays=self.draw is not None),
+            tube_proven=tube_proven(self.triggers, delays=self.draw is not None),
             dense=DenseTrajectory(tuple(self.segments), n=n) if self.segments else None,
         )

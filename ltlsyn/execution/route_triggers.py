@@ -192,6 +192,9 @@ class DynamicDeltaTrigger:
         grows as the route is left behind faster than its time bound assumed.
     """
 
+    #: the tube bound is proven for all time (with its constants, without delays)
+    proves_tube = True
+
     bounds: SegmentBounds
     n: int
     gain: float = 2.0

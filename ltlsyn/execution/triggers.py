@@ -187,6 +187,9 @@ class DeltaTrigger:
     0.05
     """
 
+    #: the tube bound is proven for all time (with its constants, without delays)
+    proves_tube = True
+
     threshold: float
     eps: float | None = None
     constants: LyapunovConstants | HorizonGain | None = None
@@ -303,6 +306,9 @@ class StateDifferenceTrigger:
     0.041667
     """
 
+    #: the tube bound is proven for all time (with its constants, without delays)
+    proves_tube = True
+
     threshold: float
     alpha: float
     law_lipschitz: tuple[float, ...]
@@ -381,6 +387,9 @@ class KappaTrigger:
     >>> g(0.0, np.array([0.03, 0.04]))
     0.0
     """
+
+    #: the tube bound is proven for all time (with its constants, without delays)
+    proves_tube = True
 
     threshold: float
     kappa: float

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from abstraction.dynamics.intervals import Interval, interval_function
-from ltlsyn.io.expressions import BinOp, Expr
+from ltlsyn.io.expressions import BinOp, Call, Expr, Neg
 from ltlsyn.io.symbolic import _simplify, derivative, evaluate_tree
 
 __all__ = ["enclose", "ExpressionEnclosure"]
@@ -48,6 +48,17 @@ def enclose(expr: Expr, env: Mapping[str, Interval]) -> Interval:
 
 def _interval_call(name: str) -> Any:
     return interval_function(name)
+
+
+def _calls(expr: Expr, names: set[str]) -> bool:
+    """Whether ``expr`` calls any of ``names``."""
+    if isinstance(expr, Call):
+        return expr.func in names or any(_calls(a, names) for a in expr.args)
+    if isinstance(expr, Neg):
+        return _calls(expr.arg, names)
+    if isinstance(expr, BinOp):
+        return _calls(expr.left, names) or _calls(expr.right, names)
+    return False
 
 
 def _env(t: tuple[float, float], lo: Any, hi: Any) -> dict[str, Interval]:
@@ -115,6 +126,17 @@ class ExpressionEnclosure:
         object.__setattr__(self, "_closed", closed)
         object.__setattr__(self, "_closed_jac", jac)
         object.__setattr__(self, "_feedback_jac", gjac)
+
+    @property
+    def differentiable(self) -> bool:
+        """No ``sign`` or ``atan2`` in the model: the mean-value theorem holds for its trees.
+
+        ``sign`` jumps, and ``atan2`` jumps by 2π across the negative axis, where the
+        symbolic derivative (0, and the derivative of the continuous branch) does not
+        bound the change; ``abs``, ``min`` and ``max`` are Lipschitz and fine.
+        """
+        trees = (*self.drift, *(e for col in self.fields for e in col), *(self.feedback or ()))
+        return not any(_calls(e, {"sign", "atan2"}) for e in trees)
 
     @property
     def has_feedback(self) -> bool:

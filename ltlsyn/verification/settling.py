@@ -15,7 +15,8 @@ allows — proven with interval enclosures (:mod:`ltlsyn.io.enclosure`):
 * the mean-value theorem gives ``F(x) = F(x*) + M (x − x*)`` with ``M`` in the
   interval hull ``[DF]`` of the Jacobian over a box holding ``S``; with
   ``R = max |[DF] − J|`` (entrywise), ``‖M − J‖₂ ≤ ‖R‖₂``;
-* so ``V̇ ≤ −(1 − 2‖P‖‖R‖) ‖e‖² + 2‖P‖ (‖F(x*)‖ + D) ‖e‖`` with ``D ≥ ‖δ‖``, which
+* so ``V̇ ≤ −(q − 2‖P‖‖R‖) ‖e‖² + 2‖P‖ (‖F(x*)‖ + D) ‖e‖`` with ``D ≥ ‖δ‖`` and
+  ``q = λmin(−(JᵀP + PJ)) ≈ 1``, which
   is negative on ``∂S`` (where ``‖e‖ ≥ sqrt(c/λmax P)``) when the test below holds;
 * ``D``: the δ-trigger keeps ``‖δ‖ ≤ ε1`` by construction (without delays); and
   while every held sample and the state are in ``S``,
@@ -24,7 +25,8 @@ allows — proven with interval enclosures (:mod:`ltlsyn.io.enclosure`):
   new sample is taken inside ``S``, so the bound holds up to that instant, and
   ``V̇ < 0`` on ``∂S`` forbids the exit.
 
-Then the state stays in ``S`` forever, and every atom whose region contains, or
+The ball around ``x*`` that holds ``S`` must lie inside the workspace.  Then the
+state stays in ``S`` forever, and every atom whose region contains, or
 misses, the ball around ``x*`` that holds ``S`` keeps its value forever: a
 :class:`~ltlsyn.logic.continuation.LetterConstraint` for the verdict.  The
 continuous-feedback reference is the case ``δ = 0``.  docs/verdicts.md has the
@@ -60,13 +62,16 @@ from scipy.optimize import root
 
 from abstraction.exceptions import AbstractionError
 from ltlsyn.logic.continuation import LetterConstraint
-from ltlsyn.monitor import Membership
+from ltlsyn.monitor import Membership, membership
 from ltlsyn.problem import Problem
 
 __all__ = ["Settlement", "NotSettled", "settle"]
 
 #: How far outside or inside a region (length units) the settled ball must stay.
 LABEL_MARGIN = 1e-9
+#: Relative error allowed for the integrator's final state (its global error is not
+#: proven; the default tolerances keep it far below this on the shipped models).
+INTEGRATION_SLACK = 1e-6
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -163,6 +168,10 @@ def settle(
         return NotSettled("no interval enclosure of the closed loop (give it as expressions)")
     if not dyn.time_invariant:
         return NotSettled("the closed loop is time-varying: no equilibrium to settle at")
+    if not enc.differentiable:
+        return NotSettled(
+            "the model calls sign or atan2, which jump: the mean-value argument does not hold"
+        )
     x_end = np.asarray(x_end, dtype=float)
     try:
         sol = root(lambda x: _closed_loop(problem, x), x_end, method="hybr", tol=1e-14)
@@ -183,7 +192,9 @@ def settle(
     P = solve_continuous_lyapunov(J.T, -np.eye(n))
     P = (P + P.T) / 2
     eig = np.linalg.eigvalsh(P)
-    if eig[0] <= 0:
+    # the decay JᵀP + PJ ≤ −q I actually achieved (q ≈ 1, up to the solver's rounding)
+    q = float(np.linalg.eigvalsh(-(J.T @ P + P @ J))[0])
+    if eig[0] <= 0 or q <= 0:
         return NotSettled("the Lyapunov equation gave no positive definite P")
     P_norm, P_inv_diag = float(eig[-1]), np.diag(np.linalg.inv(P))
     F_lo, F_hi = enc.closed_loop(point, x_star, x_star)
@@ -194,11 +205,15 @@ def settle(
         e = np.atleast_2d(x) - x_star
         return np.einsum("ij,jk,ik->i", e, P, e)
 
-    v_end = float(V(x_end)[0])
+    # the final state is the integrator's: allow for its error (the one numerical
+    # assumption, docs/verdicts.md §4) by growing its distance in the P-norm
+    slack = INTEGRATION_SLACK * (1.0 + float(np.linalg.norm(x_end)))
+    v_end = (np.sqrt(float(V(x_end)[0])) + np.sqrt(eig[-1]) * slack) ** 2
     v_held = float(V(held).max()) if held.size else 0.0
     lo_ws, hi_ws = problem.workspace.bbox.T
     extent = float(np.max(hi_ws - lo_ws))
     k = problem.workspace.n
+    ws_mem = membership("workspace", problem.workspace)
     c = max(v_end, 1e-24) * (1 + 1e-9)
     last = "no level tried"
     for _ in range(120):
@@ -209,7 +224,7 @@ def settle(
         lo, hi = x_star - half, x_star + half
         M_lo, M_hi = enc.closed_loop_jacobian(point, lo, hi)
         R = np.maximum(np.abs(M_lo - J), np.abs(M_hi - J))
-        shrink = 1.0 - 2.0 * P_norm * float(np.linalg.norm(R, 2))
+        shrink = q - 2.0 * P_norm * float(np.linalg.norm(R, 2))
         if continuous:
             D = 0.0
         else:
@@ -226,7 +241,13 @@ def settle(
                 )
             D = min(bounds) if bounds else np.inf
         e_min = float(np.sqrt(c / eig[-1]))
-        if shrink > 0 and np.isfinite(D) and shrink * e_min > 2 * P_norm * (residual + D):
+        inside = ws_mem(x_star[None, :k])[0] <= -(radius + LABEL_MARGIN)
+        if (
+            inside
+            and shrink > 0
+            and np.isfinite(D)
+            and shrink * e_min > 2 * P_norm * (residual + D)
+        ):
             constraint = _decided(memberships, x_star[:k], radius)
             return Settlement(
                 equilibrium=x_star,

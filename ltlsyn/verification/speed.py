@@ -81,8 +81,14 @@ def _times_input(
 
 
 def _norm_of_box(lo: np.ndarray, hi: np.ndarray, k: int) -> float:
-    """Largest Euclidean norm of the first ``k`` components over a box (outward-safe)."""
-    return float(np.linalg.norm(_magnitude(lo[:k], hi[:k]))) * (1 + 1e-12)
+    """Largest Euclidean norm of the first ``k`` components over a box (outward-safe).
+
+    A NaN end (``inf · 0`` of an unbounded enclosure) counts as unbounded.
+    """
+    mag = _magnitude(lo[:k], hi[:k])
+    if np.isnan(mag).any():
+        return float("inf")
+    return float(np.linalg.norm(mag)) * (1 + 1e-12)
 
 
 def states_speed(problem: Problem, run: Run, box: np.ndarray) -> SpeedBound:

@@ -66,7 +66,14 @@ def test_the_memory_budget_caps_the_child():
     def work() -> bytes:
         return b"%d" % len(bytes(1 << 27))  # 128 MiB of zeros
 
-    outcome = run_isolated(work, seconds=60, memory_bytes=1 << 26)
+    def beyond() -> bytes:
+        # more than the whole address space at the fork: no freed block the child
+        # inherits (earlier tests in this process leave some) can hold it
+        with open("/proc/self/statm") as fh:
+            size = int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        return b"%d" % len(bytes(size + (1 << 27)))
+
+    outcome = run_isolated(beyond, seconds=60, memory_bytes=1 << 26)
     assert (outcome.status, outcome.detail) == (Status.FAILED, "out of memory")
     # with room for it, the same work succeeds
     assert run_isolated(work, seconds=60, memory_bytes=1 << 28).data == b"134217728"

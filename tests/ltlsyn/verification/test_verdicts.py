@@ -27,6 +27,7 @@ from tests.ltlsyn.verification.models import (
     problem_of,
     with_changes,
 )
+from tests.paths import REPO
 
 
 @pytest.mark.parametrize("formula", ["F G !a", "F G a"])
@@ -177,3 +178,63 @@ def test_a_visit_that_vanishes_at_every_grid_point_is_found():
     assert crossings.size >= 2 * (n - 1)  # every one of the 49 visits, in and out
     inside = run.dense.states(np.array([0.5 * (crossings[0] + crossings[1])]))[0]
     assert inside[1] >= 0.1  # the first visit is real: the dense output is in the obstacle
+
+
+# --- found by review: each of these was reported satisfied -------------------------
+
+
+def _base(**changes):
+    data = {
+        "name": "review",
+        "spec": {"formula": "G !far", "epsilon": 0.05},
+        "workspace": {"box": [[-12, 12], [-12, 12]]},
+        "regions": {"far": {"box": [[8, 11], [0, 2]]}},
+        "dynamics": {
+            "kind": "input_affine",
+            "f0": ["-0.1*x1 + x2", "-x1 - 0.1*x2"],
+            "f": [["0", "1"]],
+            "feedback": ["0*x1"],
+        },
+        "initial": {"state": [0, -2]},
+        "trigger": {"kind": "delta"},
+        "simulation": {"horizon": 2.0},
+    }
+    return with_changes(data, **changes)
+
+
+def test_a_discontinuous_feedback_is_not_settled_by_its_derivative():
+    # u = 5 (1 + sign(x1 − 1)) pushes the state into `far` once x1 > 1 (at t ≈ 22);
+    # the symbolic derivative of sign is 0, which bounds nothing across the jump
+    problem = problem_of(_base(dynamics__feedback=["5*(1 + sign(x1 - 1))"]))
+    sol = ltlsyn.solve(problem, baseline=False)
+    assert sol.status is not Status.SATISFIED
+    assert "sign or atan2" in sol.verification.trajectory.reason
+
+
+def test_a_settled_set_must_lie_in_the_workspace():
+    # a stable spiral from (0, 1.5) leaves the workspace [-1, 5]² at t ≈ 2.6
+    data = _base(
+        workspace__box=[[-1, 5], [-1, 5]],
+        regions={"far": {"box": [[3, 4], [3, 4]]}},
+        dynamics__f=[["1", "0"]],
+        dynamics__feedback=["-0.01*x1"],
+        initial__state=[0, 1.5],
+        simulation__horizon=1.0,
+    )
+    short = ltlsyn.solve(problem_of(data), baseline=False)
+    assert short.status is not Status.SATISFIED
+    data["simulation"]["horizon"] = 10.0
+    long = ltlsyn.solve(problem_of(data), baseline=False)
+    assert long.status is Status.VIOLATED and long.verification.trajectory.left_workspace
+
+
+def test_delays_on_a_plan_void_the_certificates_beyond_the_run(tmp_path):
+    text = (REPO / "models" / "reach_avoid_affine.toml").read_text()
+    text = text.replace("[simulation]", '[simulation]\ndelay = { kind = "constant", value = 0.02 }')
+    path = tmp_path / "delayed.toml"
+    path.write_text(text)
+    sol = ltlsyn.solve(ltlsyn.load_problem(path), baseline=False)
+    assert not sol.run.tube_proven
+    assert sol.status is not Status.SATISFIED or "continuation of the monitored prefix" in (
+        sol.verification.trajectory.reason
+    )
