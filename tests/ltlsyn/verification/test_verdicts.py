@@ -30,19 +30,22 @@ from tests.ltlsyn.verification.models import (
 from tests.paths import REPO
 
 
+@pytest.fixture(scope="module")
+def limit_cycle_entries():
+    """How often the limit-cycle trajectory enters ``a`` over t ≤ 60: the truth, independently."""
+    problem = problem_of(LIMIT_CYCLE)
+    sim = dataclasses.replace(problem.simulation, horizon=60.0)
+    long = ltlsyn.execute(dataclasses.replace(problem, simulation=sim))
+    inside = membership("a", problem.regions["a"])(long.states) <= 0
+    return int(np.sum(inside[1:] & ~inside[:-1]))
+
+
 @pytest.mark.parametrize("formula", ["F G !a", "F G a"])
-def test_the_limit_cycle_through_a_is_never_satisfied(formula):
+def test_the_limit_cycle_through_a_is_never_satisfied(formula, limit_cycle_entries):
+    # the trajectory is on the unit circle (period 2π), which passes through a forever
+    assert limit_cycle_entries >= 8
     problem = problem_of(with_changes(LIMIT_CYCLE, spec__formula=formula))
     sol = ltlsyn.solve(problem, baseline=False)
-    # the trajectory is on the unit circle, which passes through a forever
-    long = ltlsyn.execute(
-        dataclasses.replace(
-            problem, simulation=dataclasses.replace(problem.simulation, horizon=200.0)
-        )
-    )
-    inside = membership("a", problem.regions["a"])(long.states) <= 0
-    entries = int(np.sum(inside[1:] & ~inside[:-1]))
-    assert entries >= 20  # an independent look at the truth: it keeps coming back
     assert sol.status is Status.INCONCLUSIVE
     assert "equilibrium" in sol.verification.trajectory.reason
 
