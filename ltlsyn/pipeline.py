@@ -54,7 +54,7 @@ from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import TriggerDesign
 from ltlsyn.execution.triggers import PeriodicTrigger, Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
-from ltlsyn.logic.continuation import Continuation, LetterConstraint
+from ltlsyn.logic.continuation import Continuation
 from ltlsyn.logic.spot.translation import translate
 from ltlsyn.options import LawKind, TriggerKind
 from ltlsyn.planning.cutting import cut_plan
@@ -321,8 +321,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         run, failure = _simulated(stage, rerun)
         if failure is None:
             lap_start = _last_lap_start(run, plan, segments, problem.simulation.laps)
-            continuation = Continuation(
-                cycle=(LetterConstraint(),),
+            continuation = Continuation.anything(
                 reason=(
                     "the trigger proves no tube bound beyond the run (periodic sampling, the "
                     "oracle, or estimated constants), so the plan's certificates do not carry over"

@@ -98,9 +98,9 @@ class Continuation:
             raise AutomatonError(f"Continuation: starts {self.starts} must index 0 … {n - 1}")
 
     @classmethod
-    def anything(cls) -> Continuation:
-        """No knowledge: any letter, forever."""
-        return cls(cycle=(LetterConstraint(),), reason="nothing is proven after the prefix")
+    def anything(cls, *, reason: str = "nothing is proven after the prefix") -> Continuation:
+        """No knowledge: any letter, forever (``reason``: why nothing is known)."""
+        return cls(cycle=(LetterConstraint(),), reason=reason)
 
     @classmethod
     def settled(cls, constraint: LetterConstraint, *, reason: str) -> Continuation:

@@ -47,6 +47,7 @@ from ltlsyn.verification.speed import (
     SpeedBound,
     SpeedKind,
     checked_speed,
+    fine_grid,
     reference_speed,
     states_speed,
 )
@@ -208,12 +209,11 @@ def _check_trajectory(
     regions: Mapping[str, Any],
     formula: str,
     speed: SpeedBound,
-    future: Callable[[list[Membership], float], Continuation | Settlement | NotSettled],
+    future: Callable[[list[Membership]], Continuation | Settlement | NotSettled],
 ) -> TrajectoryVerdict:
     t0, t1 = float(run.times[0]), float(run.times[-1])
     _, margin = _widened(problem)
-    fine = np.linspace(t0, t1, max(4000, int(1000 * (t1 - t0)) + 1))
-    speed = checked_speed(speed, positions, fine)
+    speed = checked_speed(speed, positions, fine_grid(t0, t1))
     # no grid step may carry the position from the workspace out of the widened box
     step = margin / speed.value if speed.value > 0 else t1 - t0
     n_grid = max(200, int(50 * (t1 - t0)) + 1, int(np.ceil((t1 - t0) / step)) + 1)
@@ -234,10 +234,10 @@ def _check_trajectory(
             left_workspace=left,
         )
     prefix = tl.word()
-    found = future(mems, t1)
+    found = future(mems)
     settlement = None
     if isinstance(found, NotSettled):
-        continuation = Continuation(cycle=Continuation.anything().cycle, reason=found.reason)
+        continuation = Continuation.anything(reason=found.reason)
     elif isinstance(found, Settlement):
         settlement = found
         continuation = Continuation.settled(found.constraint, reason=found.describe())
@@ -302,7 +302,7 @@ def verify(
 
     atoms = {name: problem.regions[name] for name in problem.formula.atoms}
 
-    def states_future(mems: list[Membership], t1: float) -> Continuation | Settlement | NotSettled:
+    def states_future(mems: list[Membership]) -> Continuation | Settlement | NotSettled:
         if continuation is not None:
             return continuation
         if problem.feedback is None:
@@ -331,7 +331,7 @@ def verify(
         def ref_positions(t: np.ndarray) -> np.ndarray:
             return problem.position(ref(t))
 
-        def ref_future(mems: list[Membership], t1: float) -> Settlement | NotSettled:
+        def ref_future(mems: list[Membership]) -> Settlement | NotSettled:
             return settle(
                 problem,
                 run.reference[-1],

@@ -43,7 +43,14 @@ from ltlsyn.execution.runs import Run
 from ltlsyn.monitor import speed_bound
 from ltlsyn.problem import Problem
 
-__all__ = ["SpeedKind", "SpeedBound", "states_speed", "reference_speed", "checked_speed"]
+__all__ = [
+    "SpeedKind",
+    "SpeedBound",
+    "states_speed",
+    "reference_speed",
+    "checked_speed",
+    "fine_grid",
+]
 
 
 class SpeedKind(enum.StrEnum):
@@ -184,10 +191,15 @@ def _state_box(problem: Problem, box: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return np.r_[lo, np.full(extra, -np.inf)], np.r_[hi, np.full(extra, np.inf)]
 
 
+def fine_grid(t0: float, t1: float) -> np.ndarray:
+    """The grid on which the dense output's own speed is read: 1000 points per unit time."""
+    return np.linspace(t0, t1, max(4000, int(1000 * (t1 - t0)) + 1))
+
+
 def _estimated(problem: Problem, run: Run, which: str, why: str) -> SpeedBound:
     dense = run.dense
     t0, t1 = float(run.times[0]), float(run.times[-1])
-    grid = np.linspace(t0, t1, max(4000, int(1000 * (t1 - t0)) + 1))
+    grid = fine_grid(t0, t1)
     if dense is None:
         value = 0.0
     else:
