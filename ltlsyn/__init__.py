@@ -24,39 +24,98 @@ Examples
 (True, 9)
 """
 
-from abstraction.dynamics import (
-    Affine,
-    InputAffine,
-    InputBounds,
-    Unicycle,
-    paper_example1,
-    single_integrator,
-)
-from abstraction.geometry import Ball, Polytope, box
-from ltlsyn.exceptions import LtlsynError, ModelError
-from ltlsyn.io.convert import load_problem, problem_from_model
-from ltlsyn.io.model import Model, load_model
-from ltlsyn.logic.formula import Formula, parse
-from ltlsyn.options import (
-    AbstractionSpec,
-    LimitsSpec,
-    PlannerSpec,
-    SimulationSpec,
-    TriggerSpec,
-)
-from ltlsyn.pipeline import (
-    Abstraction,
-    Solution,
-    abstract,
-    execute,
-    robust_automaton,
-    route_laws,
-    solve,
-)
-from ltlsyn.planning.stage import Planning, plan_problem
-from ltlsyn.problem import Problem
-from ltlsyn.status import Status
-from ltlsyn.verification import Verification, verify
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the same names, eagerly, for type checkers
+    from abstraction.dynamics import (
+        Affine,
+        InputAffine,
+        InputBounds,
+        Unicycle,
+        paper_example1,
+        single_integrator,
+    )
+    from abstraction.geometry import Ball, Polytope, box
+    from ltlsyn.exceptions import LtlsynError, ModelError
+    from ltlsyn.io.convert import load_problem, problem_from_model
+    from ltlsyn.io.model import Model, load_model
+    from ltlsyn.logic.formula import Formula, parse
+    from ltlsyn.options import (
+        AbstractionSpec,
+        LimitsSpec,
+        PlannerSpec,
+        SimulationSpec,
+        TriggerSpec,
+    )
+    from ltlsyn.pipeline import (
+        Abstraction,
+        Solution,
+        abstract,
+        execute,
+        robust_automaton,
+        route_laws,
+        solve,
+    )
+    from ltlsyn.planning.stage import Planning, plan_problem
+    from ltlsyn.problem import Problem
+    from ltlsyn.status import Status
+    from ltlsyn.verification import Verification, verify
+
+# Imported on first use (PEP 562), so that ``import ltlsyn.runtime`` — the exported
+# controller's runtime, numpy only — does not load Spot, scipy or the solver.
+_LAZY = {
+    "Affine": "abstraction.dynamics",
+    "InputAffine": "abstraction.dynamics",
+    "InputBounds": "abstraction.dynamics",
+    "Unicycle": "abstraction.dynamics",
+    "paper_example1": "abstraction.dynamics",
+    "single_integrator": "abstraction.dynamics",
+    "Ball": "abstraction.geometry",
+    "Polytope": "abstraction.geometry",
+    "box": "abstraction.geometry",
+    "LtlsynError": "ltlsyn.exceptions",
+    "ModelError": "ltlsyn.exceptions",
+    "load_problem": "ltlsyn.io.convert",
+    "problem_from_model": "ltlsyn.io.convert",
+    "Model": "ltlsyn.io.model",
+    "load_model": "ltlsyn.io.model",
+    "Formula": "ltlsyn.logic.formula",
+    "parse": "ltlsyn.logic.formula",
+    "AbstractionSpec": "ltlsyn.options",
+    "LimitsSpec": "ltlsyn.options",
+    "PlannerSpec": "ltlsyn.options",
+    "SimulationSpec": "ltlsyn.options",
+    "TriggerSpec": "ltlsyn.options",
+    "Abstraction": "ltlsyn.pipeline",
+    "Solution": "ltlsyn.pipeline",
+    "abstract": "ltlsyn.pipeline",
+    "execute": "ltlsyn.pipeline",
+    "robust_automaton": "ltlsyn.pipeline",
+    "route_laws": "ltlsyn.pipeline",
+    "solve": "ltlsyn.pipeline",
+    "Planning": "ltlsyn.planning.stage",
+    "plan_problem": "ltlsyn.planning.stage",
+    "Problem": "ltlsyn.problem",
+    "Status": "ltlsyn.status",
+    "Verification": "ltlsyn.verification",
+    "verify": "ltlsyn.verification",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'ltlsyn' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __version__ = "0.1.0"
 

@@ -45,6 +45,7 @@ __all__ = [
     "ProductError",
     "PlanError",
     "ResourceLimitError",
+    "BundleError",
     "OutputError",
     "USER_ERRORS",
 ]
@@ -191,6 +192,10 @@ class PlanError(LtlsynError, ValueError):
 
 class ResourceLimitError(LtlsynError, RuntimeError):
     """A size or time limit was reached; the message names the parameter to change."""
+
+
+class BundleError(LtlsynError, ValueError):
+    """A controller bundle (``controller.json``) is unreadable, of another version, or malformed."""
 
 
 class OutputError(LtlsynError, OSError):

@@ -33,6 +33,8 @@ ALLOWED = {
     ),
     "ltlsyn.exceptions": ("abstraction.exceptions",),
     "ltlsyn.status": (),
+    "ltlsyn.runtime": ("ltlsyn.exceptions",),  # the exported controller's runtime: numpy only
+    "ltlsyn.certificate": ("ltlsyn.exceptions", "ltlsyn.runtime"),
     "ltlsyn.options": ("ltlsyn.exceptions",),
     "ltlsyn.logic": ("ltlsyn.exceptions",),
     "ltlsyn.problem": ("abstraction", "ltlsyn.exceptions", "ltlsyn.options", "ltlsyn.logic"),
@@ -43,7 +45,13 @@ ALLOWED = {
         "ltlsyn.logic",
         "ltlsyn.problem",
     ),
-    "ltlsyn.execution": ("abstraction", "ltlsyn.exceptions", "ltlsyn.options", "ltlsyn.planning"),
+    "ltlsyn.execution": (
+        "abstraction",
+        "ltlsyn.exceptions",
+        "ltlsyn.options",
+        "ltlsyn.planning",
+        "ltlsyn.runtime",
+    ),
     "ltlsyn.monitor": ("ltlsyn.exceptions",),
     "ltlsyn.verification": (
         "abstraction",
@@ -99,6 +107,7 @@ ALLOWED = {
         "ltlsyn.solution",
         "ltlsyn.run_setup",
         "ltlsyn.pipeline",
+        "ltlsyn.runtime",
     ),
     "ltlsyn.cli": ("abstraction", "ltlsyn"),
     "ltlsyn.__main__": ("ltlsyn.cli",),

@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 from typing import NoReturn, TextIO
 
 from ltlsyn.cli.commands import add_check_command, add_solve_command, positive_float
+from ltlsyn.cli.controller_commands import add_certify_command, add_simulate_command
 from ltlsyn.exceptions import USER_ERRORS
 from ltlsyn.logic.automaton import automaton_to_dot
 from ltlsyn.logic.formula import Formula, parse
@@ -144,6 +145,8 @@ COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_solve_command,
     add_check_command,
     add_automaton_command,
+    add_certify_command,
+    add_simulate_command,
 ]
 
 

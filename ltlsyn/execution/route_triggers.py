@@ -13,15 +13,13 @@ docs/route_laws.md.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from abstraction.dynamics.laws import Law
 from abstraction.dynamics.systems import Dynamics
-from abstraction.partition.simplicial import Partition
 from ltlsyn.exceptions import SimulationError, TriggerError
 from ltlsyn.execution.lyapunov import HorizonGain
 from ltlsyn.execution.trigger_design import TriggerDesign, kappa_trigger, state_difference_trigger
@@ -35,7 +33,6 @@ __all__ = [
     "SAFETY",
     "SegmentBounds",
     "RemainingTime",
-    "remaining_table",
     "DynamicDeltaTrigger",
     "OracleTrigger",
     "route_trigger",
@@ -118,36 +115,6 @@ class RemainingTime:
         bound = min(last_bound - (t - last_t), self.table.get(int(self.locate(x)), math.inf))
         self._memory[:] = [t, bound]
         return bound
-
-
-def remaining_table(
-    part: Partition, path: Sequence[int], times: np.ndarray, region: Any, radius: float
-) -> dict[int, float]:
-    """Per region cell: the largest time left over the path cells that may be within ``radius``.
-
-    ``path`` is the reference's route from its start, ``times`` the cells' time
-    bounds.  A path cell ``r`` counts for ``c`` when the centroids are within
-    ``radius + ρ_c + ρ_r`` (``ρ`` the circumradius about the centroid), which every
-    ``r`` with ``dist(r, c) ≤ radius`` meets; its time left is the sum of the time
-    bounds from ``r`` on.  Cells no path cell reaches are left out.
-    """
-    left = np.cumsum(np.asarray(times, dtype=float)[::-1])[::-1]
-    cells = np.asarray(region, dtype=np.int64)
-    route = np.asarray(path, dtype=np.int64)
-    pts, simp = part.points, part.simplices
-
-    def centre_radius(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        corners = pts[simp[ids]]
-        centres = corners.mean(axis=1)
-        return centres, np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
-
-    m_c, rho_c = centre_radius(cells)
-    m_r, rho_r = centre_radius(route)
-    dist = np.linalg.norm(m_c[:, None, :] - m_r[None, :, :], axis=2)
-    near = dist <= radius + rho_c[:, None] + rho_r[None, :] + 1e-12
-    near |= cells[:, None] == route[None, :]
-    worst = np.where(near, left[None, :], -np.inf).max(axis=1)
-    return {int(c): float(w) for c, w in zip(cells, worst, strict=True) if np.isfinite(w)}
 
 
 def delta_norm(

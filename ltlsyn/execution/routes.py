@@ -49,7 +49,6 @@ from ltlsyn.execution.route_triggers import (
     RemainingTime,
     SegmentBounds,
     delta_norm,
-    remaining_table,
     route_trigger,
 )
 from ltlsyn.execution.runs import HandoverKind, LegRecord, Run
@@ -59,6 +58,8 @@ from ltlsyn.execution.triggers import EventFunction, pointwise
 from ltlsyn.execution.tube import TubeCoordinates, coordinates_for
 from ltlsyn.options import TriggerKind
 from ltlsyn.planning.segments import Handover, Segment, SegmentedPlan
+from ltlsyn.runtime.geometry import nearest_in_simplex, remaining_table
+from ltlsyn.runtime.laws import segment_legs as runtime_legs
 
 __all__ = ["RouteEngine", "simulate_route", "segments_of", "segment_legs", "route_law"]
 
@@ -133,7 +134,7 @@ class RouteEngine(Engine):
         if not handover.after_stay:
             remaining = RemainingTime(
                 table=remaining_table(
-                    self.partition,
+                    lambda ids: self.partition.points[self.partition.simplices[ids]],
                     [c for c, _ in legs],
                     times,
                     cert.region,
@@ -331,22 +332,20 @@ def segment_legs(
 ) -> tuple[int, list[tuple[int, float]]]:
     """The cells a segment's reference passes from ``start_cell``, with their time bounds.
 
-    Returns the route index the reference joins at and ``[(cell, T_cell), …]``: a
-    feeder start first leads onto the route; a staying last cell counts
-    ``stay_time`` (0 for a segment that does not stay).
+    Returns the route index the reference joins at and ``[(cell, T_cell), …]``
+    (:func:`ltlsyn.runtime.laws.segment_legs`, which the exported controller runs).
     """
-    cert, route = seg.certificate, seg.route
-    feeders = [c for c, _ in cert.feeders]
-    if start_cell in feeders:  # the reference joins the route from a feeder
-        f = feeders.index(start_cell)
-        k = cert.feeder_entries[f]
-        head = [(start_cell, float(cert.feeder_time_bounds[f]))]
-    else:
-        k = route.index(start_cell)
-        head = []
-    stay = stay_time if seg.stays else 0.0
-    times = np.where(np.isfinite(cert.time_bounds[k:]), cert.time_bounds[k:], stay)
-    return k, head + list(zip(route[k:], times.tolist(), strict=True))
+    cert = seg.certificate
+    return runtime_legs(
+        seg.route,
+        cert.feeders,
+        cert.feeder_entries,
+        cert.feeder_time_bounds,
+        cert.time_bounds,
+        seg.stays,
+        start_cell,
+        stay_time,
+    )
 
 
 def _locator(point_law: PiecewiseAffineLaw, coords: TubeCoordinates) -> Callable[[np.ndarray], int]:
@@ -377,25 +376,12 @@ def _restart(
     lam = part.barycentric(cell, p)
     if lam.min() >= -1e-12:
         return x_e.copy(), 0.0
-    shift = _nearest_in_simplex(part.points[part.simplices[cell]], p) - p
+    shift = nearest_in_simplex(part.points[part.simplices[cell]], p) - p
     x_new = x_e.copy()
     x_new[: shift.size] += (
         shift  # the tube point moves with the position (the unicycle's heading stays)
     )
     return x_new, float(np.linalg.norm(shift))
-
-
-def _nearest_in_simplex(V: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The point of the simplex with vertices ``V`` nearest to ``y``."""
-    from scipy.optimize import nnls
-
-    k = len(V)
-    weight = 1e3 * (1.0 + float(np.abs(V).max()))
-    A = np.vstack([V.T, weight * np.ones((1, k))])
-    b = np.r_[y, weight]
-    lam, _ = nnls(A, b)
-    lam = lam / lam.sum()
-    return lam @ V
 
 
 def simulate_route(

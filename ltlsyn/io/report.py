@@ -12,6 +12,7 @@ buchi.hoa       the Büchi automaton of φ^ε, HOA format
 fts.dot         the FTS (plan cells highlighted), for a synthesized problem
 product.dot     the reachable product with the lasso highlighted (size-capped)
 plan.json       the plan: prefix and cycle steps
+controller.json the controller and its certificate (route laws; docs/controller.md)
 trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time (event: samples sent)
 \\*.png          the figures of :mod:`ltlsyn.io.plots`
 ============== ===========================================================
@@ -27,6 +28,8 @@ import numpy as np
 
 from abstraction.certify.fts import fts_to_dot
 from ltlsyn.execution.apriori import a_priori_events
+from ltlsyn.execution.runs import Run
+from ltlsyn.io.controller_file import controller_json, why_no_bundle
 from ltlsyn.io.export import planning_files
 from ltlsyn.io.output import OutputDir
 from ltlsyn.pipeline import Solution
@@ -36,6 +39,7 @@ __all__ = [
     "build_report",
     "build_error_report",
     "trajectory_csv",
+    "run_csv",
     "write_outputs",
     "write_error_report",
 ]
@@ -112,6 +116,7 @@ def build_report(solution: Solution) -> dict[str, Any]:
         "simulation": None,
         "monitor": None,
         "laws": None,
+        "controller": _controller(solution),
         "timings": {k: round(v, 6) for k, v in solution.timings.items()},
     }
     if solution.abstraction is not None:
@@ -194,6 +199,14 @@ def _monitor(ver: Verification) -> dict[str, Any]:
     return out
 
 
+def _controller(solution: Solution) -> dict[str, Any]:
+    """Whether ``controller.json`` is written, and why not."""
+    if solution.failure is not None:
+        return {"file": None, "why_not": "the execution failed"}
+    why = why_no_bundle(solution)
+    return {"file": None if why else "controller.json", "why_not": why}
+
+
 def _laws(solution: Solution) -> dict[str, Any]:
     """The route segments and how each was executed (docs/route_laws.md)."""
     segments = solution.segments
@@ -234,9 +247,13 @@ def trajectory_csv(solution: Solution) -> str:
     ``event`` is the number of samples sent at that time (on the first row with
     that time; usually 1, 2 when two law switches fall on one instant), else 0.
     """
-    run = solution.run
-    if run is None:
+    if solution.run is None:
         raise ValueError("trajectory_csv: the solution has no run (it is unrealizable)")
+    return run_csv(solution.run)
+
+
+def run_csv(run: Run) -> str:
+    """``t, xe1…xen, xr1…xrn, event`` per output time of ``run`` (see :func:`trajectory_csv`)."""
     n = run.states.shape[1]
     header = ["t", *[f"xe{i + 1}" for i in range(n)], *[f"xr{i + 1}" for i in range(n)], "event"]
     pending: dict[float, int] = {}
@@ -270,6 +287,9 @@ def write_outputs(solution: Solution, out: OutputDir, *, figures: bool = True) -
     if solution.planning is not None:
         for name, text in planning_files(solution.planning).items():
             written.append(out.write_text(name, text).name)
+    bundle = controller_json(solution) if solution.failure is None else None
+    if bundle is not None:
+        written.append(out.write_text("controller.json", bundle).name)
     if solution.run is not None:
         written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)
         if figures:

@@ -177,7 +177,7 @@ def test_the_remaining_time_never_rises(table, steps, total):
 def test_the_remaining_table_covers_every_route_cell_within_the_radius(patrol_run):
     """Brute force: a route cell with a point within ε' of a region cell counts for it."""
     from abstraction.geometry.polytopes import simplex_distance
-    from ltlsyn.execution.route_triggers import remaining_table
+    from ltlsyn.runtime.geometry import remaining_table
 
     problem, cut, _ = patrol_run
     part = cut.partition
@@ -188,7 +188,9 @@ def test_the_remaining_table_covers_every_route_cell_within_the_radius(patrol_ru
         cert = seg.certificate
         route = list(seg.route)
         times = np.where(np.isfinite(cert.time_bounds), cert.time_bounds, 0.0)
-        table = remaining_table(part, route, times, cert.region, radius)
+        table = remaining_table(
+            lambda ids: part.points[part.simplices[ids]], route, times, cert.region, radius
+        )
         left = np.cumsum(times[::-1])[::-1]
         for c in cert.region:
             Vc = part.points[part.simplices[c]]
