@@ -44,9 +44,9 @@ def cell_log_norms(
     whose Jacobian is ``A + B K_c P`` with ``P = I − ννᵀ`` the derivative of the
     projection; beyond a corner of several boundary facets ``P`` projects onto their
     common direction space (``P = 0`` at a vertex).  A boundary cell's bound is the
-    largest over its own piece and these.  The values are rounded up by a relative
-    ``1e-12``, above the eigenvalue solver's round-off: each is an upper bound in
-    exact arithmetic.
+    largest over its own piece and these.  The values are rounded up by ``1e-10`` times the
+    matrices' size, above the eigenvalue solver's round-off: each is an upper bound
+    in exact arithmetic.
     """
     BK = np.einsum("nm,cmk->cnk", flow.B, law.K[cells])
     J = flow.A[None] + BK
@@ -64,8 +64,10 @@ def cell_log_norms(
         for P in projectors:
             Jp = flow.A + BK[i] @ P
             mu[i] = max(mu[i], float(np.linalg.eigvalsh(0.5 * (Jp + Jp.T))[-1]))
-    # rounded up past eigvalsh's round-off, so that the bound holds exactly (ltlsyn certify)
-    return mu + 1e-12 * (1.0 + np.abs(mu))
+    # rounded up past eigvalsh's round-off (relative to the matrix, not to the eigenvalue),
+    # so that each bound holds in exact arithmetic (ltlsyn certify checks it)
+    scale = np.abs(J).max(axis=(1, 2)) + np.abs(flow.A).max() + np.abs(BK).max(axis=(1, 2))
+    return mu + 1e-10 * (1.0 + np.abs(mu) + scale)
 
 
 def local_max(

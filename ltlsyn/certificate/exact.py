@@ -90,15 +90,18 @@ def _limit(x: Fraction, bits: int = 64, *, up: bool = True) -> Fraction:
 def inverse_log_mean_upper(a: Fraction, b: Fraction) -> Fraction:
     """An upper bound of ``1 / L(a, b)``, ``L(a, b) = (a − b)/ln(a/b)`` the logarithmic mean.
 
-    ``1/L`` decreases in each argument, so ``a`` and ``b`` are first rounded down
-    to 64 bits, then the logarithm is bounded above (:func:`log_upper`).
+    With ``r = hi/lo − 1``: for ``r ≤ 10⁻³`` the alternating series gives
+    ``ln(1 + r) ≤ r − r²/2 + r³/3 − r⁴/4 + r⁵/5`` (exact, no rounding); otherwise ``1/L``
+    decreases in each argument, so both are rounded down to 64 bits and the
+    logarithm is bounded above (:func:`log_upper`).
     """
     if a <= 0 or b <= 0:
         raise ValueError("inverse_log_mean_upper: arguments must be > 0")
-    a, b = _limit(a, up=False), _limit(b, up=False)
-    if a == b:
-        return 1 / a
-    hi, lo = (a, b) if a > b else (b, a)
+    hi, lo = (a, b) if a >= b else (b, a)
+    r = (hi - lo) / lo
+    if r <= Fraction(1, 1000):  # 1/L = ln(1+r)/(lo r); the alternating series, cut after r⁵/5
+        return (1 - r / 2 + r**2 / 3 - r**3 / 4 + r**4 / 5) / lo
+    hi, lo = _limit(hi, up=False), _limit(lo, up=False)
     return log_upper(hi / lo) / (hi - lo)
 
 
