@@ -33,7 +33,8 @@ ALLOWED = {
     ),
     "ltlsyn.exceptions": ("abstraction.exceptions",),
     "ltlsyn.status": (),
-    "ltlsyn.runtime": ("ltlsyn.exceptions",),  # the exported controller's runtime: numpy only
+    "ltlsyn.expressions": ("ltlsyn.exceptions",),  # the expression language: numpy only
+    "ltlsyn.runtime": ("ltlsyn.exceptions", "ltlsyn.expressions"),  # numpy only
     "ltlsyn.certificate": ("ltlsyn.exceptions", "ltlsyn.runtime"),
     "ltlsyn.options": ("ltlsyn.exceptions",),
     "ltlsyn.logic": ("ltlsyn.exceptions",),
@@ -108,6 +109,7 @@ ALLOWED = {
         "ltlsyn.run_setup",
         "ltlsyn.pipeline",
         "ltlsyn.runtime",
+        "ltlsyn.expressions",
     ),
     "ltlsyn.cli": ("abstraction", "ltlsyn"),
     "ltlsyn.__main__": ("ltlsyn.cli",),

@@ -20,10 +20,10 @@ from abstraction.exceptions import AbstractionError
 from abstraction.geometry.polytopes import Polytope, box
 from abstraction.geometry.regions import Ball
 from ltlsyn.exceptions import LtlsynError, ModelError
+from ltlsyn.expressions.evaluation import compile_vector, derivative
+from ltlsyn.expressions.parsing import variables
 from ltlsyn.io.enclosure import ExpressionEnclosure
-from ltlsyn.io.expressions import variables
 from ltlsyn.io.model import DynamicsSpec, Model, RegionSpec, load_model
-from ltlsyn.io.symbolic import compile_vector, derivative
 from ltlsyn.logic.formula import parse
 from ltlsyn.options import DynamicsKind
 from ltlsyn.problem import Problem, Region

@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from abstraction.dynamics.intervals import Interval, interval_function
-from ltlsyn.io.expressions import BinOp, Call, Expr, Neg
-from ltlsyn.io.symbolic import _simplify, derivative, evaluate_tree
+from ltlsyn.expressions.evaluation import _simplify, derivative, evaluate_tree
+from ltlsyn.expressions.parsing import BinOp, Call, Expr, Neg
 
 __all__ = ["enclose", "ExpressionEnclosure"]
 
@@ -37,7 +37,7 @@ def enclose(expr: Expr, env: Mapping[str, Interval]) -> Interval:
 
     Examples
     --------
-    >>> from ltlsyn.io.expressions import parse_expression
+    >>> from ltlsyn.expressions.parsing import parse_expression
     >>> e = parse_expression("x1*sin(x2) + 1", n_states=2)
     >>> box = enclose(e, {"x1": Interval(0.0, 2.0), "x2": Interval(0.0, 0.1), "t": Interval(0, 0)})
     >>> bool(box.lo <= 1.0 and box.hi >= 1 + 2 * np.sin(0.1)), round(box.hi, 6)

@@ -2,7 +2,7 @@
 
 A model file holds data, never code: dynamics come from a catalogue
 (``single_integrator``, ``affine``, ``unicycle``) or as expressions in the state
-and time that :mod:`ltlsyn.io.expressions` parses without executing anything.  Every key is
+and time that :mod:`ltlsyn.expressions.parsing` parses without executing anything.  Every key is
 checked: a missing, misspelled or ill-typed key is a
 :class:`~ltlsyn.exceptions.ModelError` naming the file, the dotted key and the
 fix.  The keys are documented in ``models/README.md``.
@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Any
 
 from ltlsyn.exceptions import ModelError
+from ltlsyn.expressions.parsing import Expr, parse_expression
 from ltlsyn.io import schema as S
-from ltlsyn.io.expressions import Expr, parse_expression
 from ltlsyn.io.model_options import option_sections
 from ltlsyn.options import (
     DYNAMICS_KINDS,

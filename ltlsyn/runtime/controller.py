@@ -147,14 +147,12 @@ class Controller:
         """One tick: the measured state ``x`` at ``t``; returns ``(input to hold, sampled)``."""
         if self.finished:
             return self.u.copy(), False
+        z0, t0 = self.z, self.t
         self.z = self._advance(t, x)
         self._ticks += 1
         self.t = float(t)
-        d = tube_point(self.dyn, self.z[self.n : 2 * self.n]) - tube_point(
-            self.dyn, self.z[: self.n]
-        )
-        self.tube_error = float(np.sqrt(d @ d))
-        self.max_tube_error = max(self.max_tube_error, self.tube_error)
+        self.tube_error = self._error(self.z)
+        self.max_tube_error = max(self.max_tube_error, self.tube_error, self._peak(t0, z0))
         self.reference_before_tick = self.z[: self.n].copy()
         kind = self._first_due(self.t, self.z)
         if kind is None:
@@ -305,6 +303,33 @@ class Controller:
         self._due_cache = (float(t), key, z.copy(), self._ticks)
         return z
 
+    def _error(self, z: np.ndarray) -> float:
+        n = self.n
+        d = tube_point(self.dyn, z[n : 2 * n]) - tube_point(self.dyn, z[:n])
+        return float(np.sqrt(d @ d))
+
+    def _peak(self, t0: float, z0: np.ndarray) -> float:
+        """The tube error inside the last tick interval, by cubic Hermite interpolation.
+
+        The error is smooth between events but has kinks where the law's piece
+        changes; its maximum there falls between ticks.  Interpolating ``z`` with its
+        derivatives at both ends (one more right-hand side per tick) measures it to
+        ``O(h⁴)`` where the field is smooth (the solver measures on its own grid).
+        """
+        h = self.t - t0
+        if h <= 0:
+            return 0.0
+        z1 = self.z.copy()
+        z1[self.n : 2 * self.n] = self._prediction  # the interpolated path is the model's
+        d0, d1 = self._k1, self._rhs(z1)
+        worst = 0.0
+        for f in (0.25, 0.5, 0.75):
+            h00, h10 = 2 * f**3 - 3 * f**2 + 1, f**3 - 2 * f**2 + f
+            h01, h11 = -2 * f**3 + 3 * f**2, f**3 - f**2
+            z = h00 * z0 + h10 * h * d0 + h01 * z1 + h11 * h * d1
+            worst = max(worst, self._error(z))
+        return worst
+
     def _integrate(self, t: float, x: np.ndarray) -> np.ndarray:
         h_total = float(t) - self.t
         if h_total < 0:
@@ -312,12 +337,16 @@ class Controller:
         z = self.z.copy()
         steps = max(1, math.ceil(h_total / self.max_substep)) if h_total > 0 else 0
         h = h_total / steps if steps else 0.0
-        for _ in range(steps):
+        for i in range(steps):
             k1 = self._rhs(z)
+            if i == 0:
+                first = k1
             k2 = self._rhs(z + 0.5 * h * k1)
             k3 = self._rhs(z + 0.5 * h * k2)
             k4 = self._rhs(z + h * k3)
             z = z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        if steps:
+            self._k1, self._prediction = first, z[self.n : 2 * self.n].copy()
         z[self.n : 2 * self.n] = np.asarray(x, dtype=float)
         return z
 

@@ -24,10 +24,10 @@ from hypothesis import strategies as st
 
 from ltlsyn.cli.deadline import deadline
 from ltlsyn.exceptions import ExpressionError, FormulaError, FormulaTooLargeError, ModelError
+from ltlsyn.expressions.evaluation import compile_vector, derivative
+from ltlsyn.expressions.parsing import parse_expression, variables
 from ltlsyn.io.convert import problem_from_model
-from ltlsyn.io.expressions import parse_expression, variables
 from ltlsyn.io.model import Model, load_model
-from ltlsyn.io.symbolic import compile_vector, derivative
 from ltlsyn.logic.automaton import BuchiAutomaton
 from ltlsyn.logic.budget import TranslationBudget
 from ltlsyn.logic.formula import Formula, parse
@@ -99,7 +99,7 @@ def _toml_model(data: dict) -> str:
 def test_hostile_expressions_in_model_files_are_rejected_unevaluated(
     template, field, tmp_path, monkeypatch
 ):
-    import ltlsyn.io.symbolic as expr
+    import ltlsyn.expressions.evaluation as expr
 
     def forbidden(*args, **kwargs):
         raise AssertionError("an expression was evaluated while loading a model")

@@ -5,9 +5,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ltlsyn
+from ltlsyn.expressions.evaluation import compile_vector
+from ltlsyn.expressions.parsing import parse_expression
 from ltlsyn.io.enclosure import ExpressionEnclosure, enclose
-from ltlsyn.io.expressions import parse_expression
-from ltlsyn.io.symbolic import compile_vector
 
 TEXTS = [
     "x1*sin(x2) - x2^2",

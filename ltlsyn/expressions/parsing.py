@@ -17,7 +17,7 @@ or ``e``; ``FUNC`` is one of :data:`FUNCTIONS`.  Anything else (attribute
 access, strings, lambdas, comprehensions, unknown names, keyword arguments) is
 rejected with an :class:`~ltlsyn.exceptions.ExpressionError` naming the position
 before anything is evaluated.  Expressions are differentiated symbolically and
-evaluated with numpy by :mod:`ltlsyn.io.symbolic`.
+evaluated with numpy by :mod:`ltlsyn.expressions.evaluation`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 :func:`derivative` differentiates an expression tree symbolically (which gives
 model dynamics analytic Jacobians) and :func:`compile_vector` evaluates a list of
-trees with numpy.  Only trees made by :func:`~ltlsyn.io.expressions.parse_expression`
+trees with numpy.  Only trees made by :func:`~ltlsyn.expressions.parsing.parse_expression`
 come here: no text is ever executed.
 """
 
@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ltlsyn.io.expressions import (
+from ltlsyn.expressions.parsing import (
     NUMPY_FUNCTIONS,
     BinOp,
     Call,
@@ -151,7 +151,7 @@ def derivative(expr: Expr, var: str) -> Expr:
 
     Examples
     --------
-    >>> from ltlsyn.io.expressions import parse_expression, to_text
+    >>> from ltlsyn.expressions.parsing import parse_expression, to_text
     >>> to_text(derivative(parse_expression("x1*sin(x2)", n_states=2), "x2"))
     '(x1 * cos(x2))'
     """
@@ -172,7 +172,7 @@ def evaluate_tree(
 
     Examples
     --------
-    >>> from ltlsyn.io.expressions import parse_expression
+    >>> from ltlsyn.expressions.parsing import parse_expression
     >>> e = parse_expression("2*x1 + sin(x1)", n_states=1)
     >>> float(evaluate_tree(e, {"x1": 0.0}, call=NUMPY_FUNCTIONS.get, constant=np.float64))
     0.0
@@ -221,7 +221,7 @@ def compile_vector(
 
     Examples
     --------
-    >>> from ltlsyn.io.expressions import parse_expression
+    >>> from ltlsyn.expressions.parsing import parse_expression
     >>> F = compile_vector([parse_expression(s, n_states=2) for s in ("-x2", "x1*t")], n_states=2)
     >>> F(2.0, np.array([1.0, 3.0])).tolist()
     [-3.0, 2.0]

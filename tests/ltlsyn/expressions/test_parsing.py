@@ -7,8 +7,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ltlsyn.exceptions import ExpressionError, LtlsynError
-from ltlsyn.io.expressions import parse_expression, to_text
-from ltlsyn.io.symbolic import compile_vector, derivative
+from ltlsyn.expressions.evaluation import compile_vector, derivative
+from ltlsyn.expressions.parsing import parse_expression, to_text
 
 # (expression text, the same function written directly in Python with math)
 CASES = [
