@@ -102,13 +102,64 @@ _LAZY = {
 }
 
 
+def _load(module: str) -> Any:
+    """The module of a lazy name (static imports: nothing is imported by a computed name)."""
+    if module == "abstraction.dynamics":
+        import abstraction.dynamics
+
+        return abstraction.dynamics
+    if module == "abstraction.geometry":
+        import abstraction.geometry
+
+        return abstraction.geometry
+    if module == "ltlsyn.exceptions":
+        import ltlsyn.exceptions
+
+        return ltlsyn.exceptions
+    if module == "ltlsyn.io.convert":
+        import ltlsyn.io.convert
+
+        return ltlsyn.io.convert
+    if module == "ltlsyn.io.model":
+        import ltlsyn.io.model
+
+        return ltlsyn.io.model
+    if module == "ltlsyn.logic.formula":
+        import ltlsyn.logic.formula
+
+        return ltlsyn.logic.formula
+    if module == "ltlsyn.options":
+        import ltlsyn.options
+
+        return ltlsyn.options
+    if module == "ltlsyn.pipeline":
+        import ltlsyn.pipeline
+
+        return ltlsyn.pipeline
+    if module == "ltlsyn.planning.stage":
+        import ltlsyn.planning.stage
+
+        return ltlsyn.planning.stage
+    if module == "ltlsyn.problem":
+        import ltlsyn.problem
+
+        return ltlsyn.problem
+    if module == "ltlsyn.status":
+        import ltlsyn.status
+
+        return ltlsyn.status
+    if module == "ltlsyn.verification":
+        import ltlsyn.verification
+
+        return ltlsyn.verification
+    raise AttributeError(module)  # the table above lists only these
+
+
 def __getattr__(name: str) -> Any:
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'ltlsyn' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
+    value = getattr(_load(module), name)
     globals()[name] = value
     return value
 

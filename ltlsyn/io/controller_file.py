@@ -295,7 +295,6 @@ def controller_bundle(solution: Solution) -> dict[str, Any] | None:
         "stay_time": opts.self_loop_time,
         "x0": np.asarray(problem.x0, dtype=float).tolist(),
         "laps": problem.simulation.laps,
-        "horizon": problem.simulation.horizon,
     }
 
 

@@ -148,7 +148,7 @@ def simulate_bundle(
     """Run ``controller.json`` in closed loop and verify it (see the module docstring)."""
     bundle = load_bundle(path)
     ctrl = Controller(bundle)
-    limit = float(horizon) if horizon is not None else float(bundle.raw.get("horizon", 1e4))
+    limit = float(horizon) if horizon is not None else 1e4  # default: until the laps are run
     loop = closed_loop(
         ctrl, x0=None if x0 is None else np.asarray(x0, dtype=float), dt=dt, horizon=limit
     )

@@ -337,18 +337,49 @@ class Controller:
         z = self.z.copy()
         steps = max(1, math.ceil(h_total / self.max_substep)) if h_total > 0 else 0
         h = h_total / steps if steps else 0.0
-        for i in range(steps):
-            k1 = self._rhs(z)
-            if i == 0:
-                first = k1
-            k2 = self._rhs(z + 0.5 * h * k1)
-            k3 = self._rhs(z + 0.5 * h * k2)
-            k4 = self._rhs(z + h * k3)
-            z = z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         if steps:
-            self._k1, self._prediction = first, z[self.n : 2 * self.n].copy()
+            self._k1 = self._rhs(z)
+        for _ in range(steps):
+            z = self._piecewise_step(z, h)
+        if steps:
+            self._prediction = z[self.n : 2 * self.n].copy()
         z[self.n : 2 * self.n] = np.asarray(x, dtype=float)
         return z
+
+    def _pieces(self, z: np.ndarray) -> tuple[int, int]:
+        """The region cells of ``x_e`` and ``x_r``: where the right-hand side changes form."""
+        n, loc = self.n, self.seg.law.locator
+        return loc.find(tube_point(self.dyn, z[n : 2 * n])), loc.find(tube_point(self.dyn, z[:n]))
+
+    def _rk4(self, z: np.ndarray, h: float) -> np.ndarray:
+        k1 = self._rhs(z)
+        k2 = self._rhs(z + 0.5 * h * k1)
+        k3 = self._rhs(z + 0.5 * h * k2)
+        k4 = self._rhs(z + h * k3)
+        return z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def _piecewise_step(self, z: np.ndarray, h: float) -> np.ndarray:
+        """One Runge–Kutta step of length ``h``, split where ``x_e`` or ``x_r`` changes cell.
+
+        The right-hand side is piecewise smooth: ``M(x_e)`` jumps and the law's
+        piece changes at cell facets.  A fixed step across such a facet is only
+        first-order accurate there, so the step is cut at the crossing (found by
+        bisection on the step length) and the rest is stepped from it.
+        """
+        for _ in range(4):  # at most a few crossings in one step
+            end = self._rk4(z, h)
+            start_pieces = self._pieces(z)
+            if self._pieces(end) == start_pieces or h <= 1e-12:
+                return end
+            lo, hi = 0.0, h
+            while hi - lo > 1e-10 * h:
+                mid = 0.5 * (lo + hi)
+                if self._pieces(self._rk4(z, mid)) == start_pieces:
+                    lo = mid
+                else:
+                    hi = mid
+            z, h = self._rk4(z, hi), h - hi
+        return self._rk4(z, h)
 
     def _threshold(self, s: float, z: np.ndarray) -> float:
         """The trigger's value ``g``: a sample is due when it is ≤ 0."""

@@ -33,7 +33,7 @@ from ltlsyn.logic.budget import TranslationBudget
 from ltlsyn.logic.formula import Formula, parse
 from ltlsyn.logic.spot.translation import translate
 from ltlsyn.problem import Problem
-from tests.ltlsyn.io.test_expressions import CASES, HOSTILE
+from tests.ltlsyn.expressions.test_parsing import CASES, HOSTILE
 from tests.ltlsyn.test_errors import changed, model_error
 from tests.paths import REPO
 

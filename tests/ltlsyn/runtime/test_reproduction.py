@@ -2,11 +2,14 @@
 
 For every shipped model with route laws: ``controller.json`` passes ``certify``; the
 runtime driven by a plain fixed-step Runge–Kutta plant
-(:func:`~ltlsyn.runtime.closed_loop`) sends the solver's samples (up to a few
-hand-overs whose conditions graze, see docs/controller.md §4) and keeps the same
-tube error; and the monitor, on the original regions, finds the formula satisfied.
+(:func:`~ltlsyn.runtime.closed_loop`, step ``DT``) sends the samples of the
+solver's own run at the same monitoring step (``max_step = DT``) up to one, with
+the same tube error up to 1e-6; against the default solve (coarser monitoring of
+the short fallback windows, docs/controller.md §4) up to 2 %; and the monitor, on
+the original regions, finds the runtime's run satisfied.
 """
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -17,7 +20,11 @@ import ltlsyn
 from ltlsyn.certificate import certify
 from ltlsyn.io.controller_file import controller_json
 from ltlsyn.io.simulate import simulate_bundle
+from ltlsyn.pipeline import execute
+from ltlsyn.run_setup import solver_options
 from ltlsyn.status import Status
+
+DT = 2e-3
 
 MODELS = [
     "reach_avoid_affine",
@@ -40,11 +47,14 @@ def test_the_runtime_reproduces_the_solver_and_satisfies_the_formula(name, tmp_p
     report = certify(path)
     assert report.ok, report.summary()
 
-    sim = simulate_bundle(path, model=model)
-    solver, loop = sol.run, sim.loop
+    sim = simulate_bundle(path, model=model, dt=DT)
+    loop = sim.loop
     assert loop.finished
-    assert abs(loop.n_events - solver.n_events) <= max(1, round(0.02 * solver.n_events))
-    assert abs(loop.tube_error - solver.tube_error) <= 5e-6  # measured: ≤ 2e-6 (docs §4)
+    options = dataclasses.replace(solver_options(sol.problem), max_step=DT)
+    same_step = execute(sol.problem, segments=sol.segments, options=options)
+    assert abs(loop.n_events - same_step.n_events) <= 1
+    assert abs(loop.tube_error - same_step.tube_error) <= 1e-6
+    assert abs(loop.n_events - sol.run.n_events) <= max(1, round(0.02 * sol.run.n_events))
     assert loop.tube_error <= sim.bundle.eps
     assert sim.verification is not None
     assert sim.verification.status is Status.SATISFIED, sim.verification.reason
