@@ -89,20 +89,27 @@ class Controller:
     Parameters
     ----------
     bundle : ControllerBundle
-    laps : int or None
+    laps : int, optional
         How many laps of the cycle to run before :attr:`finished` (default the
-        bundle's, as the solver ran); ``None`` runs the cycle for ever.
+        bundle's, as the solver ran).
+    forever : bool
+        Run the cycle for ever (never :attr:`finished`), as a robot would.
     max_substep : float
         The longest Runge–Kutta step between two ticks.
     """
 
     def __init__(
-        self, bundle: ControllerBundle, *, laps: int | None = -1, max_substep: float = 0.01
+        self,
+        bundle: ControllerBundle,
+        *,
+        laps: int | None = None,
+        forever: bool = False,
+        max_substep: float = 0.01,
     ) -> None:
         self.bundle = bundle
         self.dyn = bundle.dynamics
         self.n = self.dyn.n
-        self.laps = bundle.laps if laps == -1 else laps
+        self.laps: int | None = None if forever else (bundle.laps if laps is None else laps)
         self.max_substep = float(max_substep)
         self._laws: dict[int, RouteLaw] = {}
         self._corners = {c.id: bundle.points[list(c.vertices)] for c in bundle.cells}
@@ -506,6 +513,8 @@ class Controller:
         return x_new, float(np.linalg.norm(shift))
 
 
-def load_controller(path: str | Path, **options: object) -> Controller:
+def load_controller(
+    path: str | Path, *, laps: int | None = None, forever: bool = False
+) -> Controller:
     """The controller of ``controller.json`` (options as for :class:`Controller`)."""
-    return Controller(load_bundle(path), **options)  # type: ignore[arg-type]
+    return Controller(load_bundle(path), laps=laps, forever=forever)
