@@ -139,6 +139,18 @@ class Problem:
     enclosure: Enclosure | None = None
     robust: RobustFormula = field(init=False)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle support: the read-only ``regions`` view is stored as a plain dict."""
+        state = dict(self.__dict__)
+        state["regions"] = dict(state["regions"])
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Pickle support: restore the read-only ``regions`` view."""
+        state = dict(state)
+        state["regions"] = MappingProxyType(state["regions"])
+        self.__dict__.update(state)
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "regions", MappingProxyType(dict(self.regions)))
         x0 = np.array(self.x0, dtype=float).reshape(-1)

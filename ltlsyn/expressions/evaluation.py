@@ -24,7 +24,14 @@ from ltlsyn.expressions.parsing import (
     Var,
 )
 
-__all__ = ["derivative", "compile_vector", "evaluate_tree"]
+__all__ = [
+    "derivative",
+    "compile_vector",
+    "evaluate_tree",
+    "CompiledVector",
+    "Reshaped",
+    "AtTime",
+]
 
 #: What evaluating a tree gives: an array of values, or one number (a constant).
 _Value = np.ndarray | np.float64
@@ -212,7 +219,7 @@ def _eval(expr: Expr, env: Mapping[str, _Value]) -> _Value:
 
 def compile_vector(
     exprs: list[Expr] | tuple[Expr, ...], *, n_states: int
-) -> Callable[[float, np.ndarray], np.ndarray]:
+) -> CompiledVector:
     """Turn a list of expressions into ``F(t, x) -> ndarray`` of their values.
 
     ``x`` may be one state ``(n,)`` (result ``(len(exprs),)``) or a batch
@@ -226,15 +233,56 @@ def compile_vector(
     >>> F(2.0, np.array([1.0, 3.0])).tolist()
     [-3.0, 2.0]
     """
-    trees = tuple(exprs)
+    return CompiledVector(trees=tuple(exprs), n_states=n_states)
 
-    def evaluate(t: float, x: np.ndarray) -> np.ndarray:
+
+class CompiledVector:
+    """``F(t, x)``: the values of parsed expressions (a plain object, so it pickles).
+
+    Parameters
+    ----------
+    trees : tuple of Expr
+    n_states : int
+    """
+
+    def __init__(self, *, trees: tuple[Expr, ...], n_states: int) -> None:
+        self.trees, self.n_states = trees, n_states
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Evaluate at time ``t`` and state(s) ``x``."""
         xa = np.asarray(x, dtype=float)
-        env: dict[str, _Value] = {f"x{i + 1}": xa[..., i] for i in range(n_states)}
+        env: dict[str, _Value] = {f"x{i + 1}": xa[..., i] for i in range(self.n_states)}
         env["t"] = np.float64(t)
         shape = xa.shape[:-1]
         with np.errstate(all="ignore"):
-            cols = [np.broadcast_to(_eval(e, env), shape) for e in trees]
+            cols = [np.broadcast_to(_eval(e, env), shape) for e in self.trees]
         return np.stack(cols, axis=-1).astype(float) if cols else np.zeros(shape + (0,))
 
-    return evaluate
+
+class Reshaped:
+    """``(t, x) → F(t, x)`` reshaped to ``shape`` (and transposed), for one state ``x``.
+
+    A plain object rather than a lambda, so that dynamics built from model files pickle.
+    """
+
+    def __init__(self, vector: CompiledVector, shape: tuple[int, ...], *, transpose: bool = False):
+        self.vector, self.shape, self.transpose = vector, shape, transpose
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The reshaped values at ``(t, x)``."""
+        out = self.vector(t, x).reshape(self.shape)
+        return out.T if self.transpose else out
+
+
+class AtTime:
+    """``x → F(t0, x)`` (reshaped to ``shape`` if given): a time-invariant law of a vector."""
+
+    def __init__(
+        self, vector: CompiledVector, *, t0: float = 0.0, shape: tuple[int, ...] | None = None
+    ):
+        self.vector, self.t0, self.shape = vector, t0, shape
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The values at ``x``."""
+        out = self.vector(self.t0, x)
+        return out if self.shape is None else out.reshape(self.shape)

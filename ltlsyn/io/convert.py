@@ -20,7 +20,7 @@ from abstraction.exceptions import AbstractionError
 from abstraction.geometry.polytopes import Polytope, box
 from abstraction.geometry.regions import Ball
 from ltlsyn.exceptions import LtlsynError, ModelError
-from ltlsyn.expressions.evaluation import compile_vector, derivative
+from ltlsyn.expressions.evaluation import AtTime, Reshaped, compile_vector, derivative
 from ltlsyn.expressions.parsing import variables
 from ltlsyn.io.enclosure import ExpressionEnclosure
 from ltlsyn.io.model import DynamicsSpec, Model, RegionSpec, load_model
@@ -71,9 +71,9 @@ def _expression_dynamics(spec: DynamicsSpec) -> InputAffine:
         n=n,
         m=m,
         drift=f0,
-        input_field=lambda t, x: fcols(t, x).reshape(m, n).T,
-        drift_jacobian=lambda t, x: jf0(t, x).reshape(n, n),
-        input_jacobian=lambda t, x: jf(t, x).reshape(m, n, n),
+        input_field=Reshaped(fcols, (m, n), transpose=True),
+        drift_jacobian=Reshaped(jf0, (n, n)),
+        input_jacobian=Reshaped(jf, (m, n, n)),
         time_invariant=not uses_t,
         name="input-affine (model expressions)",
     )
@@ -90,8 +90,8 @@ def _expression_feedback(spec: DynamicsSpec, lo: Any, hi: Any) -> FunctionLaw:
     g = compile_vector(feedback, n_states=n)
     jg = compile_vector([derivative(e, v) for e in feedback for v in names], n_states=n)
     return FunctionLaw(
-        function=lambda x: g(0.0, x),
-        jacobian_function=lambda x: jg(0.0, x).reshape(m, n),
+        function=AtTime(g),
+        jacobian_function=AtTime(jg, shape=(m, n)),
         n=n,
         m=m,
         lo=lo,

@@ -21,6 +21,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from types import MappingProxyType
+from typing import Any
 
 from ltlsyn.exceptions import (
     FormulaError,
@@ -78,6 +79,18 @@ class Formula:
     polarity: Mapping[str, Polarity] = field(compare=False)
     regions: frozenset[str] | None = None
     n_nodes: int = field(default=1, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle support: the read-only ``polarity`` view is stored as a plain dict."""
+        state = dict(self.__dict__)
+        state["polarity"] = dict(state["polarity"])
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Pickle support: restore the read-only ``polarity`` view."""
+        state = dict(state)
+        state["polarity"] = MappingProxyType(state["polarity"])
+        self.__dict__.update(state)
 
     def __post_init__(self) -> None:
         if not isinstance(self.text, str) or not isinstance(self.nnf, str):

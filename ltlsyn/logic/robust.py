@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from types import MappingProxyType
+from typing import Any
 
 from ltlsyn.exceptions import AtomNameCollisionError, FormulaError, FormulaTypeError
 from ltlsyn.logic.formula import Formula
@@ -107,6 +108,18 @@ class RobustFormula:
     original: Formula
     text: str
     atoms: Mapping[str, RobustAtom] = field(compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle support: the read-only ``atoms`` view is stored as a plain dict."""
+        state = dict(self.__dict__)
+        state["atoms"] = dict(state["atoms"])
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Pickle support: restore the read-only ``atoms`` view."""
+        state = dict(state)
+        state["atoms"] = MappingProxyType(state["atoms"])
+        self.__dict__.update(state)
 
     def __post_init__(self) -> None:
         if not isinstance(self.original, Formula) or not isinstance(self.text, str):
