@@ -55,6 +55,8 @@ def measure(model: str) -> dict:
         "solver_simulation_s": round(simulation, 3),
         "runtime_loop_s": round(runtime, 3),
         "runtime_over_solver": round(runtime / simulation, 2) if simulation else None,
+        "ticks": int(loop.times.size),
+        "runtime_ms_per_tick": round(1e3 * runtime / loop.times.size, 3),
         "solver_events": sol.run.n_events,
         "runtime_events": loop.n_events,
         "solver_tube": sol.run.tube_error,

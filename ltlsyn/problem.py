@@ -139,6 +139,12 @@ class Problem:
     enclosure: Enclosure | None = None
     robust: RobustFormula = field(init=False)
 
+    def __repr__(self) -> str:
+        return (
+            f"Problem({self.name!r}: {self.formula.text!r}, eps={self.eps:g}, "
+            f"{self.dyn.name}, {len(self.regions)} regions)"
+        )
+
     def __getstate__(self) -> dict[str, Any]:
         """Pickle support: the read-only ``regions`` view is stored as a plain dict."""
         state = dict(self.__dict__)

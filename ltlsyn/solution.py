@@ -56,6 +56,9 @@ class Abstraction:
     cell_size: float
     seconds: float
 
+    def __repr__(self) -> str:
+        return f"Abstraction({self.partition!r}, {self.fts!r}, cell_size={self.cell_size:g})"
+
 
 @dataclass(frozen=True, kw_only=True)
 class Failure:
@@ -113,6 +116,36 @@ class Solution:
     a_priori_period: float | None = None
     failure: Failure | None = None
     timings: dict[str, float] = field(default_factory=dict)
+
+    def _repr_html_(self) -> str:
+        """Jupyter: a summary table (``ltlsyn.io.plots.plot_workspace`` draws the figure)."""
+        import html
+
+        rows = [
+            ("model", self.problem.name),
+            ("formula", self.problem.formula.text),
+            ("robust formula", self.problem.robust.text),
+            ("ε", f"{self.problem.eps:g}"),
+            ("status", self.status.value),
+            ("reason", self.reason),
+        ]
+        if self.abstraction is not None:
+            rows.append(("abstraction", repr(self.abstraction.fts)))
+        if self.segments is not None:
+            rows.append(("route segments", repr(self.segments)))
+        if self.run is not None:
+            run = self.run
+            rows.append(("events", f"{run.n_events} ({run.trigger})"))
+            rows.append(("tube error", f"{run.tube_error:.4g} (ε = {self.problem.eps:g})"))
+        if "total" in self.timings:
+            rows.append(("seconds", f"{self.timings['total']:.3g}"))
+        cell = "<tr><th style='text-align:left'>{}</th><td>{}</td></tr>"
+        body = "".join(cell.format(html.escape(k), html.escape(str(v))) for k, v in rows)
+        return f"<table>{body}</table>"
+
+    def __repr__(self) -> str:
+        run = f", {self.run!r}" if self.run is not None else ""
+        return f"Solution({self.problem.name!r}: {self.status.value}{run})"
 
     @property
     def reason(self) -> str:

@@ -76,6 +76,10 @@ class FTS:
     partition: Partition | None = None
     _csr: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
 
+    def __repr__(self) -> str:
+        loops = int((self.sources == self.targets).sum())
+        return f"FTS({self.n_cells} cells, {self.n_transitions} transitions, {loops} self-loops)"
+
     def __post_init__(self) -> None:
         labels = tuple(frozenset(lab) for lab in self.labels)
         for c, lab in enumerate(labels):

@@ -229,6 +229,12 @@ class RouteCertificate:
     halo_radius: float
     seconds: float = field(default=0.0)
 
+    def __repr__(self) -> str:
+        return (
+            f"RouteCertificate({len(self.cells)} cells, {len(self.feeders)} feeders, time bound "
+            f"{self.time_bound:.4g}, log-norm {self.log_norm:.3g})"
+        )
+
     @property
     def time_bound(self) -> float:
         """Time for a trajectory started in the first cell to reach the last one and leave it.

@@ -92,6 +92,12 @@ class Partition:
     region_names: tuple[str, ...]
     neighbours: np.ndarray = field(init=False, repr=False)
 
+    def __repr__(self) -> str:
+        return (
+            f"Partition({self.n_cells} cells, {len(self.points)} points in R^{self.n}, "
+            f"regions {list(self.region_names)})"
+        )
+
     def __post_init__(self) -> None:
         pts = np.array(self.points, dtype=float, copy=True)
         if pts.ndim != 2 or pts.shape[0] == 0:

@@ -221,6 +221,12 @@ class Run:
     delta_bound: float | None = None
     tube_proven: bool = False
 
+    def __repr__(self) -> str:
+        return (
+            f"Run({self.n_samples} samples over [{self.times[0]:.4g}, {self.times[-1]:.4g}], "
+            f"tube error {self.tube_error:.4g}, {self.trigger})"
+        )
+
     def __post_init__(self) -> None:
         for name, ndim in (
             ("times", 1),

@@ -217,9 +217,7 @@ def _eval(expr: Expr, env: Mapping[str, _Value]) -> _Value:
     return value
 
 
-def compile_vector(
-    exprs: list[Expr] | tuple[Expr, ...], *, n_states: int
-) -> CompiledVector:
+def compile_vector(exprs: list[Expr] | tuple[Expr, ...], *, n_states: int) -> CompiledVector:
     """Turn a list of expressions into ``F(t, x) -> ndarray`` of their values.
 
     ``x`` may be one state ``(n,)`` (result ``(len(exprs),)``) or a batch

@@ -157,6 +157,19 @@ class BuchiAutomaton:
     formula: str = ""
     _cache: dict[frozenset[str], np.ndarray] = field(init=False, repr=False, default_factory=dict)
 
+    def __repr__(self) -> str:
+        acc = len(self.accepting)
+        return (
+            f"BuchiAutomaton({self.formula!r}: {self.n_states} states, {self.n_edges} edges, "
+            f"{acc} accepting)"
+        )
+
+    def _repr_svg_(self) -> str | None:
+        """Jupyter: Spot's drawing of the automaton (needs Graphviz ``dot``)."""
+        from ltlsyn.logic.spot.conversion import automaton_svg
+
+        return automaton_svg(self)
+
     def __post_init__(self) -> None:
         src = np.array(self.sources, dtype=np.int64).reshape(-1)
         dst = np.array(self.targets, dtype=np.int64).reshape(-1)

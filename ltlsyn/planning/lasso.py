@@ -91,6 +91,12 @@ class Lasso:
     edge_costs: np.ndarray
     mode: str
 
+    def __repr__(self) -> str:
+        return (
+            f"Lasso(mode={self.mode!r}, {len(self.prefix_edges)} prefix + "
+            f"{len(self.cycle_edges)} cycle edges)"
+        )
+
     def __post_init__(self) -> None:
         prod = self.prod
         prefix = np.array(self.prefix_edges, dtype=np.int64).reshape(-1)

@@ -126,6 +126,34 @@ class Plan:
     mode: str = "fast"
     formula: str = ""
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the lasso as a table (the first 40 steps of each part)."""
+        import html
+
+        rows = []
+        for part, steps in (("prefix", self.prefix), ("cycle", self.cycle)):
+            for i, s in enumerate(steps[:40]):
+                rows.append(
+                    f"<tr><td>{part}</td><td>{i}</td><td>{s.cell} → {s.next_cell}</td>"
+                    f"<td>{s.aut_state} → {s.next_aut_state}</td><td>{s.cost:.4g}</td></tr>"
+                )
+            if len(steps) > 40:
+                rows.append(f"<tr><td>{part}</td><td colspan=4>… {len(steps) - 40} more</td></tr>")
+        head = (
+            f"<p>plan for <code>{html.escape(self.formula)}</code>: {len(self.prefix)} prefix + "
+            f"{len(self.cycle)} cycle steps, cost {self.cost:.4g} ({html.escape(self.mode)})</p>"
+        )
+        return (
+            head + "<table><tr><th>part</th><th>step</th><th>cell</th><th>automaton</th>"
+            "<th>cost</th></tr>" + "".join(rows) + "</table>"
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"Plan(start_cell={self.start_cell}, {len(self.prefix)} prefix + {len(self.cycle)} "
+            f"cycle steps, cost {self.cost:.4g}, mode={self.mode!r})"
+        )
+
     def __post_init__(self) -> None:
         _index(self.start_cell, "Plan.start_cell")
         _index(self.start_aut_state, "Plan.start_aut_state")

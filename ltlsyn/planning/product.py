@@ -102,6 +102,12 @@ class Product:
     _index: np.ndarray = field(init=False, repr=False)
     _cache: dict[str, Any] = field(init=False, repr=False, default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (
+            f"Product({self.n_states} states, {self.n_edges} edges; FTS {self.fts.n_cells} cells "
+            f"x automaton {self.aut.n_states} states)"
+        )
+
     def __post_init__(self) -> None:
         arrays = (
             "cells",

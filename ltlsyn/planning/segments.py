@@ -98,6 +98,10 @@ class Segment:
     overlap: tuple[int, ...]
     certificate: RouteCertificate
 
+    def __repr__(self) -> str:
+        part = "cycle" if self.in_cycle else "prefix"
+        return f"Segment({self.index}, {part}, {len(self.cells)} cells, end={self.end.value})"
+
     @property
     def route(self) -> tuple[int, ...]:
         """The cells its law certifies, in order: ``cells + overlap``."""
@@ -178,6 +182,12 @@ class SegmentedPlan:
     cycle: tuple[Segment, ...]
     halo_radius: float
     seconds: float
+
+    def __repr__(self) -> str:
+        return (
+            f"SegmentedPlan({len(self.prefix)} prefix + {len(self.cycle)} cycle segments, "
+            f"{self.partition.n_cells} mesh cells)"
+        )
 
     @property
     def segments(self) -> tuple[Segment, ...]:

@@ -49,6 +49,10 @@ class Planning:
     unrealizable: Unrealizable | None
     mode: str
 
+    def __repr__(self) -> str:
+        found = repr(self.plan) if self.plan is not None else f"unrealizable: {self.unrealizable}"
+        return f"Planning(mode={self.mode!r}, {self.product!r}, {found})"
+
     def plan_cells(self) -> tuple[int, ...]:
         """The cells the plan visits (empty without a plan)."""
         if self.plan is None:

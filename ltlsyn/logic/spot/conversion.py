@@ -31,6 +31,7 @@ __all__ = [
     "parse_hoa",
     "load_hoa",
     "to_spot",
+    "automaton_svg",
 ]
 
 
@@ -193,3 +194,21 @@ def to_spot(aut: BuchiAutomaton) -> Any:
             out.new_edge(int(src), int(dst), _bdd_of_guard(guard, out), mark)
     _SPOT_OF_OURS[aut] = out
     return out
+
+
+def automaton_svg(aut: BuchiAutomaton) -> str | None:
+    """Spot's drawing of ``aut`` (our states and edges) as SVG; None without Graphviz ``dot``.
+
+    Examples
+    --------
+    >>> import shutil
+    >>> from ltlsyn.logic.spot.translation import translate
+    >>> svg = automaton_svg(translate("F a"))
+    >>> svg is None or svg.lstrip().startswith("<?xml")
+    True
+    """
+    import shutil
+
+    if shutil.which("dot") is None:
+        return None
+    return str(to_spot(aut)._repr_svg_())

@@ -1,0 +1,53 @@
+"""Short reprs everywhere, and what Jupyter displays (the reprs are called, as Jupyter does)."""
+
+import html
+import shutil
+
+import pytest
+
+import ltlsyn
+
+
+@pytest.fixture(scope="module")
+def sol():
+    return ltlsyn.solve(ltlsyn.load_problem("models/reach_avoid_affine.toml"), baseline=False)
+
+
+def test_every_result_object_has_a_short_repr(sol):
+    objects = [
+        sol,
+        sol.problem,
+        sol.aut,
+        sol.abstraction,
+        sol.abstraction.fts,
+        sol.abstraction.partition,
+        sol.planning,
+        sol.planning.product,
+        sol.planning.lasso,
+        sol.planning.plan,
+        sol.segments,
+        sol.segments.segments[0],
+        sol.segments.segments[0].certificate,
+        sol.run,
+    ]
+    for obj in objects:
+        text = repr(obj)
+        assert len(text) < 400, (type(obj).__name__, len(text))
+        assert text.startswith(type(obj).__name__ + "(")
+    assert f"{sol.abstraction.fts.n_cells} cells" in repr(sol.abstraction.fts)
+
+
+def test_the_solution_and_the_plan_display_as_tables(sol):
+    page = sol._repr_html_()
+    assert "<table>" in page and html.escape(sol.problem.formula.text) in page
+    assert sol.status.value in page and f"{sol.run.n_events} (" in page
+    p = sol.planning.plan
+    rows = sum(min(len(steps), 40) + (len(steps) > 40) for steps in (p.prefix, p.cycle))
+    assert p._repr_html_().count("<tr>") == 1 + rows  # a header, at most 40 steps a part
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz dot draws Spot's SVG")
+def test_the_automaton_displays_as_spots_drawing(sol):
+    svg = sol.aut._repr_svg_()
+    assert svg is not None and "<svg" in svg
+    assert svg.count('class="node"') >= sol.aut.n_states
