@@ -204,6 +204,10 @@ def _dot_id(text: str) -> str:
 def fts_to_dot(fts: FTS, *, name: str = "fts", highlight: Iterable[int] = ()) -> str:
     """DOT text of an FTS: one node per cell (id and label), one edge per transition.
 
+    With cell centres, every node carries its position (``pos``, in points; the
+    first two coordinates), so ``neato -n2 -Tsvg fts.dot -o fts.svg`` draws the
+    cells where they are without a layout search; ``dot`` still works, slowly.
+
     Parameters
     ----------
     fts : FTS
@@ -221,11 +225,24 @@ def fts_to_dot(fts: FTS, *, name: str = "fts", highlight: Iterable[int] = ()) ->
     """
     marked = set(int(c) for c in highlight)
     lines = [f"digraph {_dot_id(name)} {{", "  node [shape=box, fontname=Helvetica];"]
+    pos = _positions(fts)
     for c, lab in enumerate(fts.labels):
         text = _dot_id(f"c{c}\n{{{', '.join(sorted(lab))}}}").replace("\n", "\\n")
         style = ', style=filled, fillcolor="#ffe08a"' if c in marked else ""
-        lines.append(f"  c{c} [label={text}{style}];")
+        where = f', pos="{pos[c][0]:.1f},{pos[c][1]:.1f}"' if pos is not None else ""
+        lines.append(f"  c{c} [label={text}{style}{where}];")
     for s, t in zip(fts.sources.tolist(), fts.targets.tolist(), strict=True):
         lines.append(f"  c{s} -> c{t};")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def _positions(fts: FTS) -> np.ndarray | None:
+    """Node positions in points: cell centres scaled so that cells sit ~60 points apart."""
+    if fts.centres is None or fts.n_cells == 0:
+        return None
+    xy = np.asarray(fts.centres, dtype=float)[:, :2]
+    span = np.ptp(xy, axis=0).max()
+    spacing = span / max(np.sqrt(fts.n_cells), 1.0)
+    scale = 60.0 / spacing if spacing > 0 else 1.0
+    return (xy - xy.min(axis=0)) * scale

@@ -21,10 +21,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import shapely
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon
+from matplotlib.patches import Circle, PathPatch, Polygon
+from matplotlib.path import Path as MplPath
 from shapely.geometry import LineString, Point
+from shapely.geometry.polygon import orient
 
 from abstraction.geometry.regions import Ball
 from ltlsyn.execution.runs import Run
@@ -32,7 +35,14 @@ from ltlsyn.execution.tube import coordinates_for
 from ltlsyn.io.output import OutputDir
 from ltlsyn.problem import Problem
 
-__all__ = ["plot_workspace", "plot_events", "plot_errors", "save_figures", "FIGURES"]
+__all__ = [
+    "plot_workspace",
+    "plot_events",
+    "plot_errors",
+    "save_figures",
+    "tube_patches",
+    "FIGURES",
+]
 
 #: The files :func:`save_figures` writes.
 FIGURES = ("workspace.png", "events.png", "errors.png")
@@ -59,6 +69,38 @@ def _draw_region(ax: Any, region: Any, **style: Any) -> None:
         ax.add_patch(Circle((float(cx), float(cy)), region.radius, **style))
     else:
         _draw_polytope(ax, region, **style)
+
+
+def tube_patches(paths: list[np.ndarray], eps: float, **style: Any) -> list[PathPatch]:
+    """The ε-neighbourhood of the reference's paths, as patches that keep their holes.
+
+    All pieces are buffered and united at once (``shapely.union_all``); each
+    polygon becomes one compound path, exterior and interiors, so the area a loop
+    encloses stays unpainted.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 200)
+    >>> loop = np.c_[np.cos(t), np.sin(t)]
+    >>> (patch,) = tube_patches([loop], 0.1)
+    >>> len(patch.get_path().to_polygons())  # the outer ring and the hole
+    2
+    """
+    pieces = [
+        (LineString(p) if len(p) > 1 else Point(p[0])).buffer(eps, quad_segs=16)
+        for p in paths
+        if len(p)
+    ]
+    if not pieces:
+        return []
+    tube = shapely.union_all(pieces)
+    patches = []
+    for part in getattr(tube, "geoms", [tube]):
+        poly = orient(part, sign=1.0)  # holes wound against the exterior: the fill skips them
+        rings = [np.asarray(poly.exterior.coords)] + [np.asarray(r.coords) for r in poly.interiors]
+        path = MplPath.make_compound_path(*(MplPath(r, closed=True) for r in rings))
+        patches.append(PathPatch(path, edgecolor="none", **style))
+    return patches
 
 
 def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
@@ -104,22 +146,10 @@ def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
         ref_tube = np.asarray(coords.map(run.reference))[:, :2]
         et_tube = np.asarray(coords.map(run.states))[:, :2]
         eps = float(problem.eps)
-        tube = None
-        for leg in _legs(run.times):
-            pts = ref_tube[leg]
-            shape = LineString(pts) if len(pts) > 1 else Point(pts[0])
-            piece = shape.buffer(eps, quad_segs=16)
-            tube = piece if tube is None else tube.union(piece)
-        for poly in getattr(tube, "geoms", [tube]):
-            ax.add_patch(
-                Polygon(
-                    np.asarray(poly.exterior.coords),
-                    closed=True,
-                    facecolor=_TUBE,
-                    alpha=0.25,
-                    edgecolor="none",
-                )
-            )
+        for patch in tube_patches(
+            [ref_tube[leg] for leg in _legs(run.times)], eps, facecolor=_TUBE, alpha=0.25
+        ):
+            ax.add_patch(patch)
         label_ref, label_et = "reference (continuous feedback)", "event-triggered"
         if coords.name != "state":
             label_ref += f", {coords.name}"
@@ -139,7 +169,8 @@ def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
         ax.plot(*samples.T, "o", ms=2.5, color=_ET, label=f"samples ({run.n_samples})")
         ax.plot(*np.asarray(problem.position(problem.x0))[:2], "k^", ms=7, label="start")
         ax.plot([], [], color=_TUBE, alpha=0.4, lw=6, label=f"ε-tube, ε = {eps:g}")
-        ax.legend(loc="best", fontsize=7)
+        # outside the axes: never over the workspace, and no costly "best" placement search
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
     ax.set_xlim(lo[0] - 0.02 * (hi[0] - lo[0]), hi[0] + 0.02 * (hi[0] - lo[0]))
     ax.set_ylim(lo[1] - 0.02 * (hi[1] - lo[1]), hi[1] + 0.02 * (hi[1] - lo[1]))
     ax.set_aspect("equal")

@@ -7,6 +7,7 @@ import re
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -193,3 +194,32 @@ def test_fts_hoa_accepts_exactly_the_label_words_of_the_runs(fts, words, data):
 def test_fts_hoa_rejects_a_cell_that_is_not_there():
     with pytest.raises(ProductError, match="not a cell"):
         fts_to_hoa(FTS.from_edges([set()], [(0, 0)]), 3, ["a"])
+
+
+NEATO = shutil.which("neato")
+
+
+@pytest.mark.skipif(NEATO is None, reason="Graphviz 'neato' is not installed")
+@pytest.mark.parametrize("name", ["paper_example2", "patrol_rooms"])
+def test_the_fts_dot_of_a_shipped_model_renders_at_its_cell_positions(name):
+    """``neato -n2`` draws fts.dot at the given positions: the nodes sit where the cells are."""
+    import ltlsyn
+    from abstraction.certify.fts import fts_to_dot
+
+    fts = ltlsyn.abstract(ltlsyn.load_problem(f"models/{name}.toml")).fts
+    text = fts_to_dot(fts)
+    done = subprocess.run(
+        [NEATO, "-n2", "-Tplain"], input=text, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    placed = {
+        int(parts[1][1:]): (float(parts[2]), float(parts[3]))
+        for parts in (line.split() for line in done.stdout.splitlines())
+        if parts[0] == "node"
+    }
+    assert len(placed) == fts.n_cells
+    # the drawing is the cells' centres up to one scale and shift
+    xy = np.array([placed[c] for c in range(fts.n_cells)])
+    ref = np.asarray(fts.centres)[:, :2]
+    scale = np.ptp(xy[:, 0]) / np.ptp(ref[:, 0])
+    assert np.allclose((xy - xy.min(0)) / scale, ref - ref.min(0), atol=0.05 * np.ptp(ref))
