@@ -89,7 +89,9 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     cmd.add_argument("model", help="a model file (see models/README.md)")
-    cmd.add_argument("--out", required=True, metavar="DIR", help="directory for the results")
+    cmd.add_argument(
+        "--out", default=None, metavar="DIR", help="directory for the results (out/MODEL)"
+    )
     cmd.add_argument(
         "--force",
         action="store_true",
@@ -150,7 +152,9 @@ def run_solve(args: argparse.Namespace) -> int:
     from ltlsyn.pipeline import solve
 
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
-    out = OutputDir(args.out, force=args.force)
+    from pathlib import Path
+
+    out = OutputDir(args.out or Path("out") / Path(args.model).stem, force=args.force)
     current = {"stage": "load"}
     problem = None
     try:
@@ -250,6 +254,11 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
             f"  monitor         formula {monitor['status']} on the original regions "
             f"(speed bound {speed['value']:.3g}, {speed['kind']})"
         )
+    ctrl = data.get("controller") or {}
+    if ctrl.get("file"):
+        say("  controller      controller.json (check it: ltlsyn certify; run it: ltlsyn simulate)")
+    elif ctrl.get("why_not"):
+        say(f"  controller      not exported: {ctrl['why_not']}")
     say(f"  status          {solution.status}")
     if solution.status is not Status.SATISFIED:
         say(f"  reason          {solution.reason}")

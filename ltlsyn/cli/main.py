@@ -159,6 +159,15 @@ def _add_debug_flag(
     )
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ltlsyn")
+    except PackageNotFoundError:  # pragma: no cover - run from a checkout without install
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``ltlsyn`` argument parser with every subcommand of :data:`COMMANDS`.
 
@@ -173,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Event-triggered controller synthesis under LTL constraints.",
     )
     _add_debug_flag(parser, default=False)
+    parser.add_argument("--version", action="version", version=f"ltlsyn {_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for add_command in COMMANDS:
         add_command(subparsers)
