@@ -44,7 +44,12 @@ from abstraction.certify.transitions import build_fts
 from abstraction.exceptions import PartitionLimitError
 from abstraction.geometry.polytopes import Polytope
 from abstraction.partition.construction import build_partition
-from ltlsyn.exceptions import ExecutionFailure, ResourceLimitError, SimulationError
+from ltlsyn.exceptions import (
+    ExecutionFailure,
+    ResourceLimitError,
+    SimulationError,
+    TriggerError,
+)
 from ltlsyn.execution.apriori import a_priori_period, segment_sampling
 from ltlsyn.execution.baseline import periodic_baseline
 from ltlsyn.execution.routes import simulate_route
@@ -56,7 +61,7 @@ from ltlsyn.execution.triggers import PeriodicTrigger, Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
 from ltlsyn.logic.continuation import Continuation
 from ltlsyn.logic.spot.translation import translate
-from ltlsyn.options import LawKind, TriggerKind
+from ltlsyn.options import LawKind, TriggerKind, TriggerSpec
 from ltlsyn.planning.cutting import cut_plan
 from ltlsyn.planning.plans import Plan
 from ltlsyn.planning.segments import SegmentedPlan
@@ -184,7 +189,7 @@ def execute(
     fts: FTS | None = None,
     plan: Plan | None = None,
     segments: SegmentedPlan | None = None,
-    trigger: Trigger | TriggerDesign | None = None,
+    trigger: Trigger | TriggerDesign | TriggerSpec | TriggerKind | str | None = None,
     options: SimulationOptions | None = None,
 ) -> Run:
     """Event-triggered execution (stage 5).
@@ -194,8 +199,26 @@ def execute(
     each step by its transition's law (:func:`~ltlsyn.execution.simulate_plan`).
     For a problem with a given global feedback: that feedback.  ``trigger``
     overrides the problem's trigger design (used for the periodic baseline),
-    ``options`` the solver settings of its ``[simulation]`` table.
+    ``options`` the solver settings of its ``[simulation]`` table.  ``trigger`` may
+    also be a :class:`~ltlsyn.options.TriggerSpec` or a kind name (``"delta"``,
+    ``"dynamic_delta"``, …; a periodic trigger needs a spec with its period): the
+    problem's trigger is then replaced by it.
     """
+    if isinstance(trigger, str | TriggerKind):
+        try:
+            kind = TriggerKind(trigger)
+        except ValueError:
+            raise TriggerError(
+                f"execute: trigger={trigger!r} is not one of {[k.value for k in TriggerKind]}"
+            ) from None
+        if kind is TriggerKind.PERIODIC:
+            raise TriggerError(
+                "execute: a periodic trigger needs its period: pass "
+                "TriggerSpec(kind='periodic', period=...)"
+            )
+        trigger = TriggerSpec(kind=kind, constants=problem.trigger.constants)
+    if isinstance(trigger, TriggerSpec):
+        trigger = trigger_design(dataclasses.replace(problem, trigger=trigger))
     design = trigger if trigger is not None else trigger_design(problem)
     opts = options if options is not None else _options(problem)
     if problem.feedback is not None:

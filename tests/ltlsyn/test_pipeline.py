@@ -117,3 +117,25 @@ def test_cli_time_limit(tmp_path, capsys):
     status = main(["solve", EXAMPLE1, "--out", str(tmp_path / "o"), "--time-limit", "0.001"])
     assert status == 2
     assert "time limit" in capsys.readouterr().err
+
+
+def test_execute_takes_a_trigger_kind_or_spec_and_says_what_a_periodic_one_needs():
+    import ltlsyn
+    from ltlsyn.exceptions import TriggerError
+    from ltlsyn.options import TriggerSpec
+    from ltlsyn.pipeline import execute, trigger_design
+
+    problem = ltlsyn.load_problem("models/reach_avoid_affine.toml")
+    sol = solve(problem, baseline=False)
+    by_name = execute(problem, segments=sol.segments, trigger="delta")
+    design = trigger_design(replace(problem, trigger=TriggerSpec(kind="delta")))
+    by_design = execute(problem, segments=sol.segments, trigger=design)
+    assert by_name.n_events == by_design.n_events and by_name.trigger.startswith("delta")
+    periodic = execute(
+        problem, segments=sol.segments, trigger=TriggerSpec(kind="periodic", period=0.2)
+    )
+    assert periodic.trigger.startswith("periodic")
+    with pytest.raises(TriggerError, match="needs its period"):
+        execute(problem, segments=sol.segments, trigger="periodic")
+    with pytest.raises(TriggerError, match="is not one of"):
+        execute(problem, segments=sol.segments, trigger="sometimes")
