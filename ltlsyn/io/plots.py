@@ -41,6 +41,7 @@ __all__ = [
     "plot_errors",
     "save_figures",
     "tube_patches",
+    "projected_outline",
     "FIGURES",
 ]
 
@@ -57,8 +58,31 @@ def _legs(times: np.ndarray) -> list[slice]:
     return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b - a >= 1]
 
 
+def projected_outline(vertices: Any) -> np.ndarray:
+    """The outline of a polytope's projection on ``x₁, x₂``: the hull of its projected vertices.
+
+    In 2-D that is the polygon itself; in 3-D drawing the vertices in their order
+    would draw a box as a bow-tie, so the convex hull (counter-clockwise) is taken.
+
+    Examples
+    --------
+    >>> from abstraction.geometry import box
+    >>> projected_outline(box([[0, 1], [0, 2], [0, 3]]).vertices).tolist()
+    [[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [0.0, 2.0]]
+    """
+    pts = np.unique(np.round(np.asarray(vertices, dtype=float)[:, :2], 12), axis=0)
+    if len(pts) < 3:
+        return pts
+    hull = shapely.MultiPoint([tuple(p) for p in pts]).convex_hull
+    if hull.geom_type != "Polygon":
+        return pts
+    ring = np.asarray(orient(hull, sign=1.0).exterior.coords)[:-1]
+    start = int(np.lexsort((ring[:, 1], ring[:, 0]))[0])  # from the lowest-left vertex
+    return np.roll(ring, -start, axis=0)
+
+
 def _draw_polytope(ax: Any, region: Any, **style: Any) -> None:
-    verts = np.asarray(region.vertices)[:, :2]
+    verts = projected_outline(region.vertices)
     if verts.shape[0] >= 3:
         ax.add_patch(Polygon(verts, closed=True, **style))
 

@@ -24,3 +24,33 @@ def test_the_tube_of_a_loop_leaves_its_inside_unpainted():
     centre = image[100, 100]
     on_the_loop = image[100, 100 + int(100 / 1.5)]  # x = 1
     assert centre.min() > 250 and on_the_loop.max() < 5
+
+
+def test_a_3d_workspace_projects_to_simple_polygons():
+    """No bow-ties: every drawn polygon of the 3-D model is simple and is its region's shadow."""
+    import numpy as np
+    import shapely
+    from matplotlib.patches import Polygon
+
+    import ltlsyn
+    from ltlsyn.io.plots import plot_workspace
+
+    problem = ltlsyn.load_problem("models/single_integrator_3d.toml")
+    fig = plot_workspace(problem)
+    polygons = [p for p in fig.axes[0].patches if isinstance(p, Polygon)]
+    assert polygons
+    drawn = [
+        problem.workspace,
+        problem.contracted_workspace(),
+        *problem.regions.values(),
+        *problem.robust_regions().values(),
+    ]
+    shadows = [
+        shapely.MultiPoint([tuple(v) for v in np.asarray(r.vertices)[:, :2]]).convex_hull
+        for r in drawn
+        if hasattr(r, "vertices")
+    ]
+    for patch in polygons:
+        shape = shapely.Polygon(patch.get_xy())
+        assert shape.is_valid  # a bow-tie is not
+        assert any(shape.symmetric_difference(s).area < 1e-9 for s in shadows)
