@@ -95,6 +95,29 @@ def _draw_region(ax: Any, region: Any, **style: Any) -> None:
         _draw_polytope(ax, region, **style)
 
 
+def _figure_and_axes(ax: Any, size: tuple[float, float]) -> tuple[Any, Any]:
+    if ax is not None:
+        return ax.figure, ax
+    fig = Figure(figsize=size, layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def _draw_partition(ax: Any, partition: Any, cells: Any) -> None:
+    """The partition's cell edges (light), and ``cells`` filled (a 2-D partition only)."""
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    if partition.n != 2:
+        return
+    corners = partition.points[partition.simplices]  # (C, 3, 2)
+    edges = np.concatenate([corners[:, [0, 1]], corners[:, [1, 2]], corners[:, [2, 0]]])
+    ax.add_collection(LineCollection(list(edges), colors="#b0b0b0", linewidths=0.3, zorder=0))
+    chosen = np.asarray(list(cells), dtype=np.int64)
+    if chosen.size:
+        ax.add_collection(
+            PolyCollection(corners[chosen], facecolors="#ffe08a", edgecolors="none", zorder=0)
+        )
+
+
 def tube_patches(paths: list[np.ndarray], eps: float, **style: Any) -> list[PathPatch]:
     """The ε-neighbourhood of the reference's paths, as patches that keep their holes.
 
@@ -127,12 +150,31 @@ def tube_patches(paths: list[np.ndarray], eps: float, **style: Any) -> list[Path
     return patches
 
 
-def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
+def plot_workspace(
+    problem: Problem,
+    run: Run | None = None,
+    *,
+    ax: Any = None,
+    partition: Any = None,
+    cells: Any = (),
+) -> Figure:
     """The workspace, regions (original solid, robust dashed), trajectories and ε-tube.
 
     For a 3-D workspace the projection on the first two coordinates is drawn.
     For the unicycle the tube is about the look-ahead point (where the paper's
     bound holds); the robot's centre is drawn too.
+
+    Parameters
+    ----------
+    problem : Problem
+    run : Run, optional
+    ax : matplotlib Axes, optional
+        Draw into these axes (of the caller's figure) instead of a new figure.
+    partition : Partition, optional
+        Draw its cells' edges as a light layer (a 2-D partition; the cells of
+        ``cells`` filled), e.g. ``solution.abstraction.partition``.
+    cells : iterable of int
+        Cells to fill, e.g. ``solution.planning.plan_cells()``.
 
     Examples
     --------
@@ -142,9 +184,10 @@ def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
     >>> len(fig.axes)
     1
     """
-    fig = Figure(figsize=(7.5, 6.0), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = _figure_and_axes(ax, (7.5, 6.0))
     lo, hi = problem.workspace.bbox.T
+    if partition is not None:
+        _draw_partition(ax, partition, cells)
     _draw_polytope(ax, problem.workspace, fill=False, edgecolor="black", linewidth=1.2)
     _draw_polytope(
         ax,
@@ -207,13 +250,13 @@ def plot_workspace(problem: Problem, run: Run | None = None) -> Figure:
     return fig
 
 
-def plot_events(run: Run) -> Figure:
+def plot_events(run: Run, *, ax: Any = None) -> Figure:
     """Triggering instants over time: each sample at its time, height = time since the last.
 
-    Samples forced by a law switch are drawn apart from triggered ones.
+    Samples forced by a law switch are drawn apart from triggered ones.  ``ax``: draw
+    into the caller's axes.
     """
-    fig = Figure(figsize=(7.5, 3.2), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = _figure_and_axes(ax, (7.5, 3.2))
     times = np.asarray(run.sample_times)
     kinds = np.array(run.sample_kinds)
     gaps = np.diff(times)
@@ -237,10 +280,12 @@ def plot_events(run: Run) -> Figure:
     return fig
 
 
-def plot_errors(problem: Problem, run: Run) -> Figure:
-    """Components of ``e = φ(x) − φ(x_e)`` in tube coordinates over time, events marked."""
-    fig = Figure(figsize=(7.5, 3.6), layout="constrained")
-    ax = fig.add_subplot()
+def plot_errors(problem: Problem, run: Run, *, ax: Any = None) -> Figure:
+    """Components of ``e = φ(x) − φ(x_e)`` in tube coordinates over time, events marked.
+
+    ``ax``: draw into the caller's axes.
+    """
+    fig, ax = _figure_and_axes(ax, (7.5, 3.6))
     coords = coordinates_for(problem.dyn)
     err = np.asarray(coords.map(run.reference)) - np.asarray(coords.map(run.states))
     t = np.asarray(run.times)

@@ -54,3 +54,24 @@ def test_a_3d_workspace_projects_to_simple_polygons():
         shape = shapely.Polygon(patch.get_xy())
         assert shape.is_valid  # a bow-tie is not
         assert any(shape.symmetric_difference(s).area < 1e-9 for s in shadows)
+
+
+def test_the_plots_draw_into_given_axes_with_the_partition_layer():
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.figure import Figure
+
+    import ltlsyn
+    from ltlsyn.io.plots import plot_events, plot_workspace
+
+    sol = ltlsyn.solve(ltlsyn.load_problem("models/reach_avoid_affine.toml"), baseline=False)
+    fig = Figure()
+    left, right = fig.subplots(1, 2)
+    part = sol.abstraction.partition
+    cells = sol.planning.plan_cells()
+    assert plot_workspace(sol.problem, sol.run, ax=left, partition=part, cells=cells) is fig
+    assert plot_events(sol.run, ax=right) is fig
+    (mesh,) = [c for c in left.collections if isinstance(c, LineCollection)]
+    assert len(mesh.get_segments()) == 3 * part.n_cells
+    (filled,) = [c for c in left.collections if isinstance(c, PolyCollection)]
+    assert len(filled.get_paths()) == len(cells)
+    assert len(fig.axes) == 2
