@@ -275,15 +275,24 @@ def run_check(args: argparse.Namespace) -> int:
     0
     """
     from ltlsyn.pipeline import robust_automaton
+    from ltlsyn.planning.diagnosis import start_warnings, unused_regions
 
     problem = _load(args.model)
     regions = problem.robust_regions()
     problem.contracted_workspace()
     aut = robust_automaton(problem)
+    warnings = [
+        f"region {name} is defined but the formula does not use it"
+        for name in unused_regions(problem)
+    ]
+    if problem.feedback is None:
+        warnings += start_warnings(problem, aut)
     mode = "verify the given feedback" if problem.feedback is not None else "synthesize"
     print(f"{problem.source}: ok — {problem.name}, {problem.dyn.n}-D state, {mode}")
     print(f"  formula         {problem.formula.text}")
     print(f"  robust formula  {problem.robust.text}")
     print(f"  robust regions  {', '.join(sorted(regions))}")
     print(f"  automaton       {aut.n_states} states, {aut.n_edges} edges")
+    for warning in warnings:
+        print(f"  warning         {warning}")
     return 0

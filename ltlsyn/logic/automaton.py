@@ -165,10 +165,22 @@ class BuchiAutomaton:
         )
 
     def _repr_svg_(self) -> str | None:
-        """Jupyter: Spot's drawing of the automaton (needs Graphviz ``dot``)."""
-        from ltlsyn.logic.spot.conversion import automaton_svg
+        """Jupyter: the automaton drawn by Graphviz ``dot`` (None without it)."""
+        import shutil
+        import subprocess
 
-        return automaton_svg(self)
+        dot = shutil.which("dot")
+        if dot is None:
+            return None
+        done = subprocess.run(
+            [dot, "-Tsvg"],
+            input=automaton_to_dot(self),
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=False,
+        )
+        return done.stdout if done.returncode == 0 else None
 
     def __post_init__(self) -> None:
         src = np.array(self.sources, dtype=np.int64).reshape(-1)

@@ -52,6 +52,7 @@ from ltlsyn.runtime.geometry import (
 )
 from ltlsyn.runtime.laws import RouteLaw, route_law, segment_legs
 from ltlsyn.runtime.plant import input_fields, plant_input, plant_rhs, tube_point
+from ltlsyn.runtime.stepping import hermite_peak, piecewise_rk4
 
 __all__ = ["Controller", "Sample", "load_controller"]
 
@@ -316,26 +317,18 @@ class Controller:
         return float(np.sqrt(d @ d))
 
     def _peak(self, t0: float, z0: np.ndarray) -> float:
-        """The tube error inside the last tick interval, by cubic Hermite interpolation.
+        """The tube error inside the last tick interval (:func:`~.stepping.hermite_peak`).
 
-        The error is smooth between events but has kinks where the law's piece
-        changes; its maximum there falls between ticks.  Interpolating ``z`` with its
-        derivatives at both ends (one more right-hand side per tick) measures it to
-        ``O(h⁴)`` where the field is smooth (the solver measures on its own grid).
+        Its maximum can fall between ticks (kinks where the law's piece changes);
+        the interpolated path is the model's prediction, one more right-hand side
+        per tick.
         """
         h = self.t - t0
         if h <= 0:
             return 0.0
         z1 = self.z.copy()
-        z1[self.n : 2 * self.n] = self._prediction  # the interpolated path is the model's
-        d0, d1 = self._k1, self._rhs(z1)
-        worst = 0.0
-        for f in (0.25, 0.5, 0.75):
-            h00, h10 = 2 * f**3 - 3 * f**2 + 1, f**3 - 2 * f**2 + f
-            h01, h11 = -2 * f**3 + 3 * f**2, f**3 - f**2
-            z = h00 * z0 + h10 * h * d0 + h01 * z1 + h11 * h * d1
-            worst = max(worst, self._error(z))
-        return worst
+        z1[self.n : 2 * self.n] = self._prediction
+        return hermite_peak(self._error, z0, self._k1, z1, self._rhs(z1), h)
 
     def _integrate(self, t: float, x: np.ndarray) -> np.ndarray:
         h_total = float(t) - self.t
@@ -347,7 +340,7 @@ class Controller:
         if steps:
             self._k1 = self._rhs(z)
         for _ in range(steps):
-            z = self._piecewise_step(z, h)
+            z = piecewise_rk4(self._rhs, self._pieces, z, h)
         if steps:
             self._prediction = z[self.n : 2 * self.n].copy()
         z[self.n : 2 * self.n] = np.asarray(x, dtype=float)
@@ -357,36 +350,6 @@ class Controller:
         """The region cells of ``x_e`` and ``x_r``: where the right-hand side changes form."""
         n, loc = self.n, self.seg.law.locator
         return loc.find(tube_point(self.dyn, z[n : 2 * n])), loc.find(tube_point(self.dyn, z[:n]))
-
-    def _rk4(self, z: np.ndarray, h: float) -> np.ndarray:
-        k1 = self._rhs(z)
-        k2 = self._rhs(z + 0.5 * h * k1)
-        k3 = self._rhs(z + 0.5 * h * k2)
-        k4 = self._rhs(z + h * k3)
-        return z + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    def _piecewise_step(self, z: np.ndarray, h: float) -> np.ndarray:
-        """One Runge–Kutta step of length ``h``, split where ``x_e`` or ``x_r`` changes cell.
-
-        The right-hand side is piecewise smooth: ``M(x_e)`` jumps and the law's
-        piece changes at cell facets.  A fixed step across such a facet is only
-        first-order accurate there, so the step is cut at the crossing (found by
-        bisection on the step length) and the rest is stepped from it.
-        """
-        for _ in range(4):  # at most a few crossings in one step
-            end = self._rk4(z, h)
-            start_pieces = self._pieces(z)
-            if self._pieces(end) == start_pieces or h <= 1e-12:
-                return end
-            lo, hi = 0.0, h
-            while hi - lo > 1e-10 * h:
-                mid = 0.5 * (lo + hi)
-                if self._pieces(self._rk4(z, mid)) == start_pieces:
-                    lo = mid
-                else:
-                    hi = mid
-            z, h = self._rk4(z, hi), h - hi
-        return self._rk4(z, h)
 
     def _threshold(self, s: float, z: np.ndarray) -> float:
         """The trigger's value ``g``: a sample is due when it is ≤ 0."""
