@@ -5,22 +5,14 @@ import json
 from ltlsyn.cli import main
 
 
+def _solved(model, out):
+    quiet = ["--no-baseline", "--no-figures", "--quiet"]
+    assert main(["solve", f"models/{model}.toml", "--out", str(out), *quiet]) == 0
+    return out
+
+
 def test_solve_exports_and_simulate_runs_the_controller(tmp_path, capsys):
-    out = tmp_path / "ra"
-    assert (
-        main(
-            [
-                "solve",
-                "models/reach_avoid_affine.toml",
-                "--out",
-                str(out),
-                "--no-baseline",
-                "--no-figures",
-                "--quiet",
-            ]
-        )
-        == 0
-    )
+    out = _solved("reach_avoid_affine", tmp_path / "ra")
     report = json.loads((out / "report.json").read_text())
     assert report["controller"] == {"file": "controller.json", "why_not": None}
     sim = tmp_path / "sim"
@@ -47,21 +39,7 @@ def test_solve_exports_and_simulate_runs_the_controller(tmp_path, capsys):
 
 
 def test_a_given_feedback_has_no_controller_file_and_says_why(tmp_path):
-    out = tmp_path / "ex1"
-    assert (
-        main(
-            [
-                "solve",
-                "models/paper_example1.toml",
-                "--out",
-                str(out),
-                "--no-baseline",
-                "--no-figures",
-                "--quiet",
-            ]
-        )
-        == 0
-    )
+    out = _solved("paper_example1", tmp_path / "ex1")
     assert not (out / "controller.json").exists()
     why = json.loads((out / "report.json").read_text())["controller"]["why_not"]
     assert "given global feedback" in why
