@@ -54,6 +54,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ltlsyn.certificate.exact import (
     Vec,
     dot,
@@ -64,11 +66,13 @@ from ltlsyn.certificate.exact import (
     qvec,
     sqrt_upper,
 )
+from ltlsyn.certificate.handovers import check_handovers
 from ltlsyn.certificate.hoa import read_hoa
 from ltlsyn.certificate.regions import check_labels
 from ltlsyn.certificate.report import CertificateReport, CheckKind, Finding, Tally
+from ltlsyn.certificate.spec import check_spec
 from ltlsyn.exceptions import BundleError
-from ltlsyn.runtime.bundle import ControllerBundle, SegmentData, read_bundle
+from ltlsyn.runtime.bundle import ControllerBundle, DynamicsKind, SegmentData, read_bundle
 
 __all__ = ["CheckKind", "Finding", "CertificateReport", "certify"]
 
@@ -127,6 +131,13 @@ class _Checker:
         self.c = qvec(flow["c"])
         self.H = [qvec(r) for r in flow["input_H"]]
         self.h = qvec(flow["input_h"])
+        self.aut = read_hoa(raw["automaton"]["hoa"])
+        dyn = bundle.dynamics
+        self.speed_disc = (
+            min(q(dyn.v_max), q(dyn.lookahead) * q(dyn.omega_max))
+            if dyn.kind is DynamicsKind.UNICYCLE
+            else None
+        )
 
     def velocity(self, v: Vec, u: Vec) -> Vec:
         return [dot(a, v) + dot(b, u) + ci for a, b, ci in zip(self.A, self.B, self.c, strict=True)]
@@ -135,7 +146,17 @@ class _Checker:
     def segment(self, seg: SegmentData) -> None:
         t = self.tally
         inputs = {p: qvec(u) for p, u in zip(seg.law_points, seg.law_inputs.tolist(), strict=True)}
+        disc = self.speed_disc
         for p, u in inputs.items():
+            if disc is not None:
+                speed = dot(u, u) - disc * disc
+                t.check(
+                    speed <= 0,
+                    CheckKind.INPUT,
+                    f"segment {seg.index}, law point {p}",
+                    f"|u| <= min(v_max, l omega_max) = {float(disc):g}",
+                    speed,
+                )
             worst = max(dot(a, u) - b for a, b in zip(self.H, self.h, strict=True))
             t.check(
                 worst <= 0,
@@ -226,16 +247,28 @@ class _Checker:
             )
 
     def log_norms(self, seg: SegmentData, inputs: dict[int, Vec]) -> None:
-        for c, claimed in zip(seg.region, seg.local_log_norms.tolist(), strict=True):
+        """Each cell's bound covers every region cell that may be within ε of it.
+
+        The event generator uses ``M_c`` while ``x_e`` is in ``c`` and the error at
+        most ε: the closed loop's log-norm on every cell ``c'`` within ε of ``c``
+        must be below it.  ``c'`` counts when the centroids are within ``ε + ρ_c +
+        ρ_c'`` (``ρ`` the circumradius about the centroid), which every cell within
+        ε meets (the solver's own neighbourhood, ``local_max``).
+        """
+        region = list(seg.region)
+        claimed = np.asarray(seg.local_log_norms, dtype=float)
+        corners = self.bundle.corners(region)
+        centres = corners.mean(axis=1)
+        reach = np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
+        dist = np.linalg.norm(centres[:, None, :] - centres[None, :, :], axis=2)
+        near = dist <= self.bundle.eps + reach[:, None] + reach[None, :] + 1e-12
+        for i, c in enumerate(region):
             T = self.cells.affine_rows(c)
             ids = self.cells.vertex_ids(c)
+            where = f"segment {seg.index}, cell {c}"
             if T is None or any(v not in inputs for v in ids):
                 self.tally.check(
-                    False,
-                    CheckKind.LOG_NORM,
-                    f"segment {seg.index}, cell {c}",
-                    "law inputs at every vertex",
-                    1.0,
+                    False, CheckKind.LOG_NORM, where, "law inputs at every vertex", 1.0
                 )
                 continue
             n = len(ids) - 1
@@ -243,7 +276,7 @@ class _Checker:
             m = len(U[0])
             # [K | k]ᵀ = Tᵀ U: K[a][d] = Σ_i T[i][d] U[i][a]
             K = [
-                [sum((T[i][d] * U[i][a] for i in range(n + 1)), Fraction(0)) for d in range(n)]
+                [sum((T[r][d] * U[r][a] for r in range(n + 1)), Fraction(0)) for d in range(n)]
                 for a in range(m)
             ]
             J = [
@@ -254,11 +287,12 @@ class _Checker:
                 for r in range(n)
             ]
             S = [[(J[r][d] + J[d][r]) / 2 for d in range(n)] for r in range(n)]
+            bound = q(float(claimed[near[i]].min()))  # floats compare exactly
             self.tally.check(
-                lambda_max_bounded(S, q(claimed)),
+                lambda_max_bounded(S, bound),
                 CheckKind.LOG_NORM,
-                f"segment {seg.index}, cell {c}",
-                f"lambda_max(sym(A + B K)) <= M = {claimed:.6g}",
+                where,
+                f"lambda_max(sym(A + B K)) <= M = {float(bound):.6g} of every cell within eps",
                 0.0,
             )
 
@@ -294,7 +328,7 @@ class _Checker:
 
     def run(self) -> None:
         b, t = self.bundle, self.tally
-        aut = read_hoa(self.raw["automaton"]["hoa"])
+        aut = self.aut
         labels = {c.id: set(c.labels) for c in b.cells}
 
         def edge(src: int, cell: int, dst: int, where: str) -> tuple[bool, bool]:
@@ -380,6 +414,8 @@ def certify(source: str | Path | Mapping[str, Any]) -> CertificateReport:
     for seg in bundle.segments:
         checker.segment(seg)
     checker.plan()
+    check_handovers(checker.tally, bundle, checker.cells.vertex_ids)
+    check_spec(checker.tally, bundle, raw, checker.aut)
     checker.run()
     check_labels(checker.tally, bundle, raw, checker.cells.vertices)
     return checker.tally.report(time.perf_counter() - start)

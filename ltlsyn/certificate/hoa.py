@@ -152,6 +152,8 @@ def read_hoa(text: str) -> HoaAutomaton:
         edges.append((state, _label(e.group(1), atoms), int(e.group(2)), marked))
     if not 0 <= initial < n_states:
         raise BundleError("controller.json: the automaton's Start is not a state")
+    if any(not (0 <= src < n_states and 0 <= dst < n_states) for src, _, dst, _ in edges):
+        raise BundleError("controller.json: an automaton edge leaves or enters no state")
     return HoaAutomaton(
         n_states=n_states,
         initial=initial,

@@ -125,6 +125,10 @@ def _outside(
         return
     y = qvec(multipliers)
     A, b = [qvec(a) for a in region["A"]], qvec(region["b"])
+    if len(y) != len(A) or len(b) != len(A):
+        rows = f"a separation witness with one multiplier per row of {name}"
+        t.check(False, CheckKind.LABEL, where, rows, 1.0)
+        return
     n = len(V[0])
     w = [-sum((yi * a[d] for yi, a in zip(y, A, strict=True)), Fraction(0)) for d in range(n)]
     low_region = -dot(b, y)  # min over the region of w·x is at least this (Farkas)

@@ -56,6 +56,9 @@ from ltlsyn.runtime.stepping import hermite_peak, piecewise_rk4
 
 __all__ = ["Controller", "Sample", "load_controller"]
 
+#: Most events one tick executes (each is due at the tick's instant).
+_EVENTS_PER_TICK = 8
+
 
 @dataclass(frozen=True)
 class Sample:
@@ -162,13 +165,16 @@ class Controller:
         self.tube_error = self._error(self.z)
         self.max_tube_error = max(self.max_tube_error, self.tube_error, self._peak(t0, z0))
         self.reference_before_tick = self.z[: self.n].copy()
-        kind = self._first_due(self.t, self.z)
-        if kind is None:
-            return self.u.copy(), False
-        if kind == "trigger":
-            self._sample(self.t, self.z[self.n : 2 * self.n], "trigger")
-            return self.u.copy(), True
-        sent = self._handover(kind)
+        sent = False
+        for _ in range(_EVENTS_PER_TICK):  # a trigger and a hand-over can fall due together
+            kind = None if self.finished else self._first_due(self.t, self.z)
+            if kind is None:
+                break
+            if kind == "trigger":
+                self._sample(self.t, self.z[self.n : 2 * self.n], "trigger")
+                sent = True
+            else:
+                sent = self._handover(kind) or sent
         return self.u.copy(), sent
 
     # -- what can be read ------------------------------------------------------------
