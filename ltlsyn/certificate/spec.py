@@ -25,7 +25,6 @@ run: formula.robust: uses p_in only positively and p_near only negated (not ['b_
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -104,11 +103,18 @@ def _polarity(t: Tally, raw: Mapping[str, Any]) -> None:
     """
     text = raw["formula"]["robust"]
     kinds = {a: info.get("kind") for a, info in raw["atoms"].items()}
-    bad = []
-    for m in re.finditer(r"(!\s*)?\b([A-Za-z_][A-Za-z0-9_]*)\b", text):
-        negated, atom = bool(m.group(1)), m.group(2)
-        if atom in kinds and negated != (kinds[atom] == "near"):
+    names = sorted(kinds, key=len, reverse=True)  # longest first: Spot glues F, G to atoms
+    bad, i, negated = [], 0, False
+    while i < len(text):
+        atom = next((a for a in names if text.startswith(a, i)), None)
+        if atom is None:
+            if not text[i].isspace():
+                negated = text[i] == "!"
+            i += 1
+            continue
+        if negated != (kinds[atom] == "near"):
             bad.append(("!" if negated else "") + atom)
+        negated, i = False, i + len(atom)
     t.check(
         not bad,
         CheckKind.RUN,

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from ltlsyn.cli.commands import positive_float
@@ -40,6 +41,12 @@ def add_certify_command(subparsers: argparse._SubParsersAction) -> None:
     )
     cmd.add_argument("bundle", help="a controller.json written by ltlsyn solve")
     cmd.add_argument("--all", action="store_true", help="list every failing item")
+    cmd.add_argument(
+        "--model",
+        default=None,
+        help="also check that the bundle's specification is this model's (hash, formula, "
+        "regions, atoms, plant, automaton)",
+    )
     cmd.set_defaults(run=run_certify)
 
 
@@ -52,7 +59,22 @@ def run_certify(args: argparse.Namespace) -> int:
     if args.all:
         for finding in report.failures[1:]:
             print(f"  {finding}")
-    return 0 if report.ok else EXIT_FAILS
+    mismatches: list[str] = []
+    if args.model is not None:
+        from ltlsyn.cli.commands import _load
+        from ltlsyn.io.controller_file import model_mismatches
+        from ltlsyn.pipeline import robust_automaton
+
+        problem = _load(args.model)
+        raw = json.loads(Path(args.bundle).read_text(encoding="utf-8"))
+        mismatches = model_mismatches(raw, problem, robust_automaton(problem))
+        if mismatches:
+            print(f"the bundle is NOT the model's: {mismatches[0]}")
+            for line in mismatches[1:] if args.all else []:
+                print(f"  {line}")
+        else:
+            print(f"the bundle's specification is {args.model}'s")
+    return 0 if report.ok and not mismatches else EXIT_FAILS
 
 
 def _vector(text: str) -> list[float]:
@@ -86,8 +108,6 @@ def add_simulate_command(subparsers: argparse._SubParsersAction) -> None:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``ltlsyn simulate``; exit 0 satisfied, 1 violated, 4 inconclusive (as ``solve``)."""
-    from pathlib import Path
-
     from ltlsyn.io.output import OutputDir
     from ltlsyn.io.plots import save_figures
     from ltlsyn.io.report import run_csv

@@ -43,7 +43,7 @@ from ltlsyn.run_setup import delay_model, solver_options, trigger_design
 from ltlsyn.runtime.bundle import FORMAT, VERSION
 from ltlsyn.solution import Solution
 
-__all__ = ["controller_bundle", "controller_json", "why_no_bundle"]
+__all__ = ["controller_bundle", "controller_json", "why_no_bundle", "model_mismatches"]
 
 
 def why_no_bundle(solution: Solution) -> str | None:
@@ -315,3 +315,49 @@ def controller_json(solution: Solution) -> str | None:
     if data is None:
         return None
     return json.dumps(data, indent=1, allow_nan=False) + "\n"
+
+
+def model_mismatches(raw: Any, problem: Any, aut: Any) -> list[str]:
+    """Where a bundle's specification differs from the model's (empty: it is the model's).
+
+    ``certify`` checks a bundle against the specification written in it; this ties
+    that specification to the model file: its hash, the formula and robust formula,
+    ε and the label margin, the regions, the robust atoms, the plant and the
+    certified flow, and the automaton (``aut``: the model's robust automaton).
+    """
+    out = []
+    info = raw.get("model", {}) if isinstance(raw, dict) else {}
+    source = problem.source
+    if info.get("sha256") and source is not None and Path(source).is_file():
+        if _sha256(Path(source).read_bytes()) != info["sha256"]:
+            out.append("model.sha256: the model file is not the one the bundle was made from")
+    exact = Fraction(problem.eps) * (1 - Fraction(SAFETY)) + Fraction(problem.lookahead)
+    flow = flow_dynamics(problem.dyn, polygon_sides=RouteOptions(halo_radius=0.0).polygon_sides)
+    bounds = flow.input_bounds
+    expected: dict[str, Any] = {
+        "formula.text": problem.formula.text,
+        "formula.robust": problem.robust.text,
+        "epsilon": float(problem.eps),
+        "dynamics": _dynamics(problem.dyn),
+        "workspace": _region(problem.workspace),
+        "regions": {name: _region(r) for name, r in problem.regions.items()},
+        "atoms": {
+            a: {"region": i.region, "kind": "in" if i.kind is AtomKind.CONTRACTED else "near"}
+            for a, i in problem.robust.atoms.items()
+        },
+        "flow.A": flow.A.tolist(),
+        "flow.B": flow.B.tolist(),
+        "flow.input_H": bounds.H.tolist() if bounds is not None else None,
+        "flow.input_h": bounds.h.tolist() if bounds is not None else None,
+        "automaton.hoa": aut.hoa,
+    }
+    for key, want in expected.items():
+        have: Any = raw
+        for part in key.split("."):
+            have = have.get(part) if isinstance(have, dict) else None
+        if have != want:
+            out.append(f"{key}: the bundle's differs from the model's")
+    margin = raw.get("label_margin")
+    if not isinstance(margin, float | int) or Fraction(margin) < exact:
+        out.append("label_margin: below the model's (1 - safety) eps plus look-ahead")
+    return out

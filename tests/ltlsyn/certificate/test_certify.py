@@ -118,3 +118,88 @@ def test_the_witness_multipliers_prove_the_polytope_distance(bundle):
     region = grid[(grid @ A.T <= b).all(axis=1)]
     gap = np.linalg.norm(inside[:, None] - region[None, ::7], axis=2).min()
     assert gap >= data["label_margin"] - 1e-9
+
+
+def _own_log_norms(data):
+    """Each region cell's own λ_max(sym(A + B K_c)), by numpy (an independent computation)."""
+    points = np.array(data["points"])
+    cells = {c["id"]: c["vertices"] for c in data["cells"]}
+    A, B = np.array(data["flow"]["A"]), np.array(data["flow"]["B"])
+    out = []
+    for seg in data["segments"]:
+        inputs = dict(zip(seg["law_points"], map(np.array, seg["law_inputs"]), strict=True))
+        own = []
+        for c in seg["region"]:
+            V = points[cells[c]]
+            U = np.stack([inputs[v] for v in cells[c]])
+            M = np.linalg.solve(np.c_[V, np.ones(len(V))], U)  # rows: [K^T; k]
+            J = A + B @ M[:-1].T
+            own.append(float(np.linalg.eigvalsh(0.5 * (J + J.T))[-1]))
+        out.append(own)
+    return out
+
+
+@pytest.mark.parametrize(
+    ("edit", "kind", "where"),
+    [
+        (
+            lambda d: d["trigger"].update(kind="periodic", period=2.0),
+            CheckKind.TRIGGER,
+            "trigger.kind",
+        ),
+        (lambda d: d["segments"][0]["handover"].update(offset=10.0), CheckKind.ROUTE, "hand-over"),
+        (
+            lambda d: d["segments"][0]["handover"].update(
+                normal=[-v for v in d["segments"][0]["handover"]["normal"]]
+            ),
+            CheckKind.ROUTE,
+            "hand-over",
+        ),
+        (lambda d: d["segments"][0]["handover"]["entry"].append(38), CheckKind.ROUTE, "hand-over"),
+        (
+            lambda d: d["segments"][3]["handover"].update(after_stay=True),
+            CheckKind.ROUTE,
+            "hand-over",
+        ),
+        (lambda d: d["order"].update(prefix=d["order"]["prefix"][::-1]), CheckKind.ROUTE, "order"),
+        (lambda d: d["atoms"]["obstacle_near"].update(kind="xyz"), CheckKind.TRIGGER, "atom"),
+        (
+            lambda d: d["dynamics"].update(B=[[-1.0, 0.0], [0.0, -1.0]]),
+            CheckKind.EXIT,
+            "flow",
+        ),
+        (
+            lambda d: d["formula"].update(
+                robust=d["formula"]["robust"].replace("!obstacle", "obstacle")
+            ),
+            CheckKind.RUN,
+            "formula.robust",
+        ),
+    ],
+)
+def test_tampering_the_rest_of_the_bundle_is_caught(bundle, edit, kind, where):
+    data = copy.deepcopy(bundle)
+    edit(data)
+    failures = certify(data).failures
+    assert any(f.kind is kind and where in f.where for f in failures), failures[:3]
+
+
+def test_a_log_norm_bound_must_cover_the_cells_within_eps(bundle):
+    """Lowered to each cell's own bound (still valid cell by cell), some must fail."""
+    data = copy.deepcopy(bundle)
+    for seg, own in zip(data["segments"], _own_log_norms(data), strict=True):
+        seg["local_log_norms"] = [v + 1e-9 * (1 + abs(v)) for v in own]
+    failures = [f for f in certify(data).failures if f.kind is CheckKind.LOG_NORM]
+    assert failures and "of every cell within eps" in failures[0].condition
+
+
+def test_certify_with_the_model_ties_the_bundle_to_it(bundle, tmp_path, capsys):
+    path = tmp_path / "controller.json"
+    path.write_text(json.dumps(bundle))
+    assert main(["certify", str(path), "--model", "models/reach_avoid_affine.toml"]) == 0
+    data = copy.deepcopy(bundle)
+    data["regions"]["obstacle"]["b"] = [v - 10 for v in data["regions"]["obstacle"]["b"]]
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(data))
+    assert main(["certify", str(moved), "--model", "models/reach_avoid_affine.toml"]) == 1
+    assert "regions: the bundle's differs from the model's" in capsys.readouterr().out
