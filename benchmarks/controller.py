@@ -8,12 +8,15 @@ For each model, in one process: the solve (its ``timings``), the export of
 closed loop (:func:`ltlsyn.runtime.closed_loop`, ``dt = 2e-3``) against the
 solver's own simulation of the same plan (the ``simulation`` timing): the ratio
 says what running the controller outside the solver costs.  It also records the
-events and tube error of both runs.  Writes ``benchmarks/results/controller.json``.
+events and tube error of both runs, and of the solver at the runtime's monitoring
+step (``max_step = DT``), which the runtime reproduces (docs/controller.md §4).
+Writes ``benchmarks/results/controller.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import time
@@ -22,11 +25,14 @@ from pathlib import Path
 import ltlsyn
 from ltlsyn.certificate import certify
 from ltlsyn.io.controller_file import controller_json
+from ltlsyn.pipeline import execute
+from ltlsyn.run_setup import solver_options
 from ltlsyn.runtime import Controller, closed_loop, read_bundle
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results" / "controller.json"
 MODELS = ("reach_avoid_affine", "paper_example2", "patrol_rooms", "single_integrator_3d")
+DT = 2e-3  # the runtime's tick, and the same-step solver's max_step
 
 
 def measure(model: str) -> dict:
@@ -42,9 +48,11 @@ def measure(model: str) -> dict:
         checks.append(report.seconds)
     bundle = read_bundle(data)
     start = time.perf_counter()
-    loop = closed_loop(Controller(bundle), dt=2e-3)
+    loop = closed_loop(Controller(bundle), dt=DT)
     runtime = time.perf_counter() - start
     simulation = sol.timings.get("simulation", float("nan"))
+    options = dataclasses.replace(solver_options(sol.problem), max_step=DT)
+    same_step = execute(sol.problem, segments=sol.segments, options=options)
     return {
         "model": model,
         "bundle_kB": round(len(text) / 1000, 1),
@@ -61,6 +69,8 @@ def measure(model: str) -> dict:
         "runtime_events": loop.n_events,
         "solver_tube": sol.run.tube_error,
         "runtime_tube": loop.tube_error,
+        "same_step_solver_events": same_step.n_events,
+        "same_step_solver_tube": same_step.tube_error,
     }
 
 
