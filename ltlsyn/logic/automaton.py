@@ -164,23 +164,23 @@ class BuchiAutomaton:
             f"{acc} accepting)"
         )
 
-    def _repr_svg_(self) -> str | None:
-        """Jupyter: the automaton drawn by Graphviz ``dot`` (None without it)."""
-        import shutil
-        import subprocess
+    def _repr_html_(self) -> str:
+        """Jupyter: the states and guarded edges as a table.
 
-        dot = shutil.which("dot")
-        if dot is None:
-            return None
-        done = subprocess.run(
-            [dot, "-Tsvg"],
-            input=automaton_to_dot(self),
-            capture_output=True,
-            text=True,
-            timeout=60,
-            check=False,
+        Spot's drawing: :func:`ltlsyn.logic.spot.automaton_svg`.
+        """
+        import html
+
+        rows = "".join(
+            f"<tr><td>{s}{' (initial)' if s == self.initial else ''}"
+            f"{' accepting' if s in self.accepting else ''}</td><td>{t}</td>"
+            f"<td><code>{html.escape(str(g))}</code></td></tr>"
+            for s, t, g in zip(
+                self.sources.tolist(), self.targets.tolist(), self.guards, strict=True
+            )
         )
-        return done.stdout if done.returncode == 0 else None
+        head = f"<p>Büchi automaton of <code>{html.escape(self.formula)}</code></p>"
+        return head + "<table><tr><th>from</th><th>to</th><th>guard</th></tr>" + rows + "</table>"
 
     def __post_init__(self) -> None:
         src = np.array(self.sources, dtype=np.int64).reshape(-1)

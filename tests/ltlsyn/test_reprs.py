@@ -46,8 +46,16 @@ def test_the_solution_and_the_plan_display_as_tables(sol):
     assert p._repr_html_().count("<tr>") == 1 + rows  # a header, at most 40 steps a part
 
 
+def test_the_automaton_displays_as_a_table_of_its_edges(sol):
+    page = sol.aut._repr_html_()
+    assert page.count("<tr>") == 1 + sol.aut.n_edges
+    assert html.escape(sol.aut.formula) in page
+
+
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz dot draws Spot's SVG")
-def test_the_automaton_displays_as_spots_drawing(sol):
-    svg = sol.aut._repr_svg_()
+def test_spot_draws_the_automaton(sol):
+    from ltlsyn.logic.spot import automaton_svg
+
+    svg = automaton_svg(sol.aut)
     assert svg is not None and "<svg" in svg
     assert svg.count('class="node"') >= sol.aut.n_states

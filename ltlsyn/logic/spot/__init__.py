@@ -25,7 +25,12 @@ Examples
 """
 
 from ltlsyn.logic.budget import DEFAULT_BUDGET, Effort, Translation, TranslationBudget
-from ltlsyn.logic.spot.conversion import MAX_AUTOMATON_EDGES, MAX_GUARD_CUBES, load_hoa
+from ltlsyn.logic.spot.conversion import (
+    MAX_AUTOMATON_EDGES,
+    MAX_GUARD_CUBES,
+    automaton_svg,
+    load_hoa,
+)
 from ltlsyn.logic.spot.decisions import (
     SpotCheck,
     accepts_word,
@@ -71,6 +76,7 @@ __all__ = [
     "translate",
     "translate_bounded",
     "load_hoa",
+    "automaton_svg",
     "accepts_word",
     "are_equivalent",
     "hoa_intersects",

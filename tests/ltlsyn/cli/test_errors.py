@@ -250,7 +250,7 @@ def test_false_is_unrealizable(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "fragment"),
     [
-        (["solve", "MODEL"], "the following arguments are required: --out"),
+        (["solve"], "the following arguments are required: model"),
         (["solve", "MODEL", "--out", "OUT", "--time-limit", "-1"], "must be a finite number > 0"),
         (["solve", "MODEL", "--out", "OUT", "--time-limit", "nan"], "must be a finite number > 0"),
         (["solve", "MODEL", "--out", "OUT", "--frobnicate"], "unrecognized arguments"),
