@@ -26,6 +26,7 @@ import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -290,23 +291,19 @@ class ControllerBundle:
         return (1.0 - self.safety) * self.eps
 
     def cell_index(self) -> dict[int, int]:
-        """Cell id → position in :attr:`cells`."""
+        """Cell id → position in :attr:`cells` (computed once)."""
+        return self._positions
+
+    @cached_property
+    def _positions(self) -> dict[int, int]:
         return {c.id: i for i, c in enumerate(self.cells)}
 
     def corners(self, ids: Any) -> np.ndarray:
         """Vertices ``(k, n+1, n)`` of the cells with ids ``ids``."""
-        index = self._index
+        index = self._positions
         return np.stack(
             [self.points[list(self.cells[index[int(c)]].vertices)] for c in np.atleast_1d(ids)]
         )
-
-    @property
-    def _index(self) -> dict[int, int]:
-        cached = self.__dict__.get("_index_cache")
-        if cached is None:
-            cached = self.cell_index()
-            object.__setattr__(self, "_index_cache", cached)
-        return cached
 
 
 def _dynamics(r: _Reader) -> DynamicsData:

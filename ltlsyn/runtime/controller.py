@@ -418,7 +418,8 @@ class Controller:
                 last_t, last_bound = seg.memory
             else:
                 last_t, last_bound = seg.start, seg.time_bound
-            cell = self._cell_of(tube_point(self.dyn, x), seg.law.cells)
+            found = seg.law.locator.find(tube_point(self.dyn, x))  # the law's own cells
+            cell = seg.law.cells[found] if found >= 0 else -1
             bound = min(last_bound - (t - last_t), seg.table.get(cell, math.inf))
             seg.memory[:] = [t, bound]
             self._left = bound

@@ -113,10 +113,7 @@ def closed_loop(
             x_next = rk4_step(rhs, x, u, h)
         t, x = t + h, x_next
         u, sent = ctrl.step(t, x)
-        refs.append(ctrl.reference_before_tick)
-        while not ctrl.finished and ctrl.due(t, x) is not None:  # events due at the same instant
-            u, again = ctrl.step(t, x)
-            sent = sent or again
+        refs.append(ctrl.reference_before_tick)  # step ran every event due at this instant
         times.append(t)
         states.append(x.copy())
         sampled.append(sent)
