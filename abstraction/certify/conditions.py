@@ -12,6 +12,7 @@ which assembles the FTS from the pieces here: the cells' geometry
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -167,6 +168,7 @@ class InputSet:
 
     ``U' = centre + (1 − reserve)(U − centre)``; ``centre`` is the origin when
     it is interior to ``U`` (``origin_interior``), else ``U``'s Chebyshev centre.
+    ``lo_reserved`` and ``hi_reserved`` bound ``U'`` (its bounding box).
     """
 
     H: np.ndarray
@@ -174,21 +176,44 @@ class InputSet:
     h_reserved: np.ndarray
     centre: np.ndarray
     origin_interior: bool
+    lo_reserved: np.ndarray
+    hi_reserved: np.ndarray
 
 
 def input_set(bounds: InputBounds | None, input_reserve: float, where: str) -> InputSet:
     """Check that ``bounds`` is a bounded, full-dimensional polytope and reserve a margin.
 
     Raises :class:`~abstraction.exceptions.LawError` (naming ``where``) when
-    there are no bounds, they are unbounded, or have an empty interior.
+    there are no bounds, they are unbounded, or have an empty interior.  The
+    answer for the same bounds and reserve is computed once (it takes ``2m + 1``
+    LPs, and route laws ask for it once per route).
+
+    Examples
+    --------
+    >>> inputs = input_set(InputBounds.box([-1, 0], [1, 2]), 0.1, "example")
+    >>> (inputs.centre + 0.0).tolist()  # the origin is not interior: the Chebyshev centre
+    [0.0, 1.0]
+    >>> inputs.lo_reserved.round(12).tolist(), inputs.hi_reserved.round(12).tolist()
+    ([-0.9, 0.1], [0.9, 1.9])
     """
     if bounds is None:
         raise LawError(
             f"{where}: the dynamics have no input_bounds; the vertex conditions need "
             "a bounded input polytope (give input_bounds, e.g. InputBounds.box)"
         )
-    H, h = bounds.H, bounds.h
+    H = np.ascontiguousarray(bounds.H, dtype=float)
+    h = np.ascontiguousarray(bounds.h, dtype=float)
+    return _input_set(H.tobytes(), H.shape, h.tobytes(), float(input_reserve), where)
+
+
+@functools.lru_cache(maxsize=32)
+def _input_set(
+    H_bytes: bytes, shape: tuple[int, int], h_bytes: bytes, input_reserve: float, where: str
+) -> InputSet:
+    H = np.frombuffer(H_bytes).reshape(shape)
+    h = np.frombuffer(h_bytes)
     m = H.shape[1]
+    lo, hi = np.empty(m), np.empty(m)
     for a in range(m):
         for sign in (1.0, -1.0):
             res = scipy.optimize.linprog(
@@ -199,6 +224,8 @@ def input_set(bounds: InputBounds | None, input_reserve: float, where: str) -> I
                     f"{where}: input_bounds are unbounded in direction "
                     f"{'+' if sign > 0 else '-'}u_{a}; add constraints bounding it"
                 )
+            if res.status == 0:
+                (hi if sign > 0 else lo)[a] = -sign * res.fun
     cheb = scipy.optimize.linprog(
         np.r_[np.zeros(m), -1.0],
         A_ub=np.c_[H, np.ones(len(h))],
@@ -214,7 +241,19 @@ def input_set(bounds: InputBounds | None, input_reserve: float, where: str) -> I
     centre = np.zeros(m) if origin_interior else cheb.x[:m]
     base = H @ centre
     h_reserved = base + (1.0 - input_reserve) * (h - base)
-    return InputSet(H=H, h=h, h_reserved=h_reserved, centre=centre, origin_interior=origin_interior)
+    shrink = 1.0 - input_reserve
+    out = InputSet(
+        H=H,
+        h=h,
+        h_reserved=h_reserved,
+        centre=centre,
+        origin_interior=origin_interior,
+        lo_reserved=centre + shrink * (lo - centre),
+        hi_reserved=centre + shrink * (hi - centre),
+    )
+    for arr in (out.h_reserved, out.centre, out.lo_reserved, out.hi_reserved):
+        arr.flags.writeable = False  # the answer is shared by every caller
+    return out
 
 
 # ---------------------------------------------------------------------------

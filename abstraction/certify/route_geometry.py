@@ -42,13 +42,11 @@ def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
     cells = np.asarray(cells, dtype=np.int64)
     pts = partition.points
     simp = partition.simplices
-    corners = pts[simp]
-    centres = corners.mean(axis=1)
-    rho = np.linalg.norm(corners - centres[:, None, :], axis=2).max(axis=1)
+    centres, rho = partition.centres, partition.centre_radii
     if cells.size == 0:
         return np.zeros(0, dtype=np.int64)
     # candidates: centroids within radius + max ρ + the route cell's ρ of a route centroid
-    tree = cKDTree(centres)
+    tree = partition.centre_tree
     reach_all = radius + float(rho.max())
     found = tree.query_ball_point(centres[cells], reach_all + rho[cells])
     candidates = np.unique(np.fromiter((c for near in found for c in near), dtype=np.int64))
@@ -63,12 +61,12 @@ def halo_cells(partition: Partition, cells: Any, radius: float) -> np.ndarray:
         c, m = int(others[i]), centres[others[i]]
         route = cells[near]
         lower = np.linalg.norm(centres[route] - m, axis=1) - rho[route]  # ≤ dist(m, r)
-        upper = np.linalg.norm(corners[route] - m, axis=2).min(axis=1)  # ≥ dist(m, r)
+        upper = np.linalg.norm(pts[simp[route]] - m, axis=2).min(axis=1)  # ≥ dist(m, r)
         if (upper <= reach[i]).any():
             keep.append(c)
             continue
         unsure = route[lower <= reach[i]]
-        if any(simplex_distance(corners[r], m) <= reach[i] for r in unsure):
+        if any(simplex_distance(pts[simp[r]], m) <= reach[i] for r in unsure):
             keep.append(c)
     return np.asarray(keep, dtype=np.int64)
 

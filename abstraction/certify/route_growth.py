@@ -101,6 +101,8 @@ class RouteGrowth:
         self.inputs: InputSet = input_set(self.dyn.input_bounds, input_reserve, "route laws")
         self.geometry = simplex_geometry(partition)
         self._rows: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+        # per vertex, an input that met its conditions the last time they were checked
+        self._witness: dict[int, np.ndarray] = {}
         self._cells: list[int] = []
 
     @property
@@ -111,15 +113,33 @@ class RouteGrowth:
     def reset(self) -> None:
         """Start a new route."""
         self._rows.clear()
-        self._cells.clear()
+        self._cells.clear()  # (witnesses stay: each is checked against the rows it meets)
+
+    def _witnessed(self, v: int, a: np.ndarray, r: np.ndarray, others: list[int]) -> bool:
+        """Whether a known input meets vertex ``v``'s conditions with slack ``margin``.
+
+        The candidates are ``v``'s own witness, then those of ``others`` (the cell's
+        other vertices: the law is continuous, so neighbours' inputs are often
+        close).  Every witness met the input bounds when it was found, so this is a
+        sufficient test; the LP decides when it fails.
+        """
+        for w in (v, *others):
+            u = self._witness.get(w)
+            if u is not None and float(np.min(r - a @ u)) >= 0.0:
+                self._witness[v] = u
+                return True
+        return False
 
     def _feasible(self, vertices: list[int]) -> bool:
         m, inputs = self.dyn.m, self.inputs
-        blocks = []
+        blocks, solved = [], []
         for v in vertices:
             flow = self._rows[v]
             a = np.vstack([r[0] for r in flow])
             r = np.concatenate([r[1] for r in flow])
+            if self._witnessed(v, a, r, [w for w in vertices if w != v]):
+                continue
+            solved.append(v)
             G = np.vstack(
                 [
                     np.c_[a, np.ones(len(a))],
@@ -128,6 +148,8 @@ class RouteGrowth:
             )
             g = np.concatenate([r + self.margin, inputs.h_reserved])
             blocks.append((G, g))
+        if not blocks:
+            return True
         rows = max(G.shape[0] for G, _ in blocks)
         Gs = np.zeros((len(blocks), rows, m + 1))
         gs = np.ones((len(blocks), rows))
@@ -135,7 +157,12 @@ class RouteGrowth:
             Gs[b, : len(G)] = G
             gs[b, : len(g)] = g
         sol = solve_small_lps(Gs, gs, np.r_[np.zeros(m), 1.0])
-        return bool(np.all(sol.feasible & (sol.value >= self.margin * (1 - 1e-6))))
+        ok = bool(np.all(sol.feasible & (sol.value >= self.margin * (1 - 1e-6))))
+        if ok:
+            for v, z in zip(solved, sol.z, strict=True):
+                if z[m] >= self.margin:  # meets the rows exactly as _still_met asks
+                    self._witness[v] = z[:m].copy()
+        return ok
 
     def try_add(self, cell: int, exit_facet: int) -> bool:
         """Add ``cell`` leaving through local facet ``exit_facet`` (``-1``: stay).

@@ -47,7 +47,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linprog
 
 from abstraction.certify.conditions import (
     InputSet,
@@ -412,16 +411,4 @@ def _extend(
 
 def _input_box(inputs: InputSet) -> tuple[np.ndarray, np.ndarray]:
     """The bounding box of the reserved input set."""
-    m = inputs.H.shape[1]
-    lo, hi = np.empty(m), np.empty(m)
-    for a in range(m):
-        for sign, out in ((1.0, hi), (-1.0, lo)):
-            res = linprog(
-                -sign * np.eye(m)[a],
-                A_ub=inputs.H,
-                b_ub=inputs.h_reserved,
-                bounds=[(None, None)] * m,
-                method="highs",
-            )
-            out[a] = sign * -res.fun
-    return lo, hi
+    return inputs.lo_reserved, inputs.hi_reserved

@@ -134,6 +134,7 @@ class PiecewiseAffineLaw:
     _last: list[int] = field(init=False, repr=False)
     _bary: np.ndarray = field(init=False, repr=False)
     _domain_reach: np.ndarray = field(init=False, repr=False)
+    _mesh_in_domain: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.mesh.points, dtype=float)
@@ -159,6 +160,10 @@ class PiecewiseAffineLaw:
         # λ(y) = T_c @ (y, 1): the inverse of [V_cᵀ; 1ᵀ], one small product per test
         object.__setattr__(self, "_bary", np.linalg.inv(np.transpose(system, (0, 2, 1))))
         object.__setattr__(self, "_domain_reach", b + 1e-9 * (1 + np.abs(b)))
+        # every mesh point well inside the domain's tolerance: then so is every point a
+        # cell contains (up to the walk's 1e-12 in barycentric coordinates)
+        inner = b + 1e-10 * (1 + np.abs(b))
+        object.__setattr__(self, "_mesh_in_domain", bool(np.all(pts @ A.T <= inner)))
 
     @property
     def n(self) -> int:
@@ -175,8 +180,8 @@ class PiecewiseAffineLaw:
         y = np.asarray(x, dtype=float)
         return bool(np.all(self.domain_A @ y <= self._domain_reach))
 
-    def _walk(self, y: np.ndarray) -> int:
-        """The cell containing ``y`` (inside the domain), walking from the last one found."""
+    def _contained(self, y: np.ndarray) -> int:
+        """The cell containing ``y``, walking from the last one found; ``-1`` if the walk fails."""
         neighbours = self.mesh.neighbours
         y1 = np.empty(y.size + 1)
         y1[:-1] = y
@@ -192,7 +197,14 @@ class PiecewiseAffineLaw:
             if nxt < 0:
                 break
             cell = nxt
-        lam = self._bary @ y1
+        return -1
+
+    def _walk(self, y: np.ndarray) -> int:
+        """The cell containing ``y`` (inside the domain), walking from the last one found."""
+        cell = self._contained(y)
+        if cell >= 0:
+            return cell
+        lam = self._bary @ np.append(y, 1.0)
         cell = int(np.argmax(lam.min(axis=1)))  # the containing cell, or the nearest one
         self._last[0] = cell
         return cell
@@ -200,11 +212,19 @@ class PiecewiseAffineLaw:
     def cell_of(self, x: Any) -> int:
         """The cell whose affine piece the law uses at ``x`` (after projection)."""
         y = np.asarray(x, dtype=float)
+        if self._mesh_in_domain:  # a point in a cell is in the domain: no test, no projection
+            cell = self._contained(y)
+            if cell >= 0:
+                return cell
         if not self.inside(y):
             y = project_onto_polytope(self.domain_A, self.domain_b, y)
         return self._walk(y)
 
     def _one(self, x: np.ndarray) -> np.ndarray:
+        if self._mesh_in_domain:  # the simulator's common case, answered by the walk alone
+            c = self._contained(x)
+            if c >= 0:
+                return self.K[c] @ x + self.k[c]
         y = x if self.inside(x) else project_onto_polytope(self.domain_A, self.domain_b, x)
         c = self._walk(y)
         return self.K[c] @ y + self.k[c]

@@ -23,6 +23,7 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from abstraction.exceptions import DimensionError, GeometryError
 from abstraction.partition._mesh import BucketIndex, bucket_index, neighbours
@@ -170,6 +171,17 @@ class Partition:
     def centres(self) -> np.ndarray:
         """Centroids of the cells, shape ``(C, n)``."""
         return _readonly(self.points[self.simplices].mean(axis=1))
+
+    @cached_property
+    def centre_radii(self) -> np.ndarray:
+        """Largest distance from each cell's centroid to its vertices, shape ``(C,)``."""
+        corners = self.points[self.simplices]
+        return _readonly(np.linalg.norm(corners - self.centres[:, None, :], axis=2).max(axis=1))
+
+    @cached_property
+    def centre_tree(self) -> cKDTree:
+        """A k-d tree of the cells' centroids (for neighbourhood queries)."""
+        return cKDTree(self.centres)
 
     @cached_property
     def volumes(self) -> np.ndarray:

@@ -26,6 +26,9 @@ class PeriodicBaseline:
     ----------
     period : float
         The largest period found whose periodic run keeps ``tube_error ≤ target``.
+    failing_period : float
+        The period just above it (within a factor ``1 + rel_tol``) whose run breaks
+        that tube (``inf`` when every period up to the run's duration keeps it).
     events : int
         Events of that periodic run (initial sample excluded, like :attr:`Run.n_events`).
     tube_error : float
@@ -38,15 +41,21 @@ class PeriodicBaseline:
         Periodic runs simulated at the run's own solver tolerance.
     screening : int
         Cheaper periodic runs that located the boundary (0 without ``screen``).
+    confirmed : bool
+        Whether the reported run (its period, events and tube error) is at the full
+        tolerance; False when the screen's verdicts on both sides of the boundary
+        were clear of the target and stand (see :func:`periodic_baseline`).
     """
 
     period: float
+    failing_period: float
     events: int
     tube_error: float
     target: float
     ratio: float
     evaluations: int
     screening: int = 0
+    confirmed: bool = True
 
 
 def periodic_baseline(
@@ -68,25 +77,28 @@ def periodic_baseline(
     that tube) fails with the error it reached.
 
     The search starts at the run's mean inter-sample time ``p₀ = duration / samples``
-    and steps by factors of 2 until a passing period ``p_lo`` (tube error ≤ the
-    run's) and a failing one ``p_hi`` bracket the answer.  It then narrows the
-    bracket by regula falsi on ``log e(p)`` against ``log p`` (the tube error of
-    periodic sampling grows about like a power of the period), falling back to the
-    geometric midpoint when a step would not shrink the bracket by a quarter or a
-    run fails, until ``p_hi / p_lo − 1 < rel_tol`` (the count is then within about
-    ``rel_tol`` of the boundary's).  The tube error need not be monotone in the
+    and jumps to ``p · target / e(p)`` (at least a factor ``1 + rel_tol``, at most 4;
+    the tube error of periodic sampling grows about like ``p^k``, ``k ≥ 1``, so one
+    such jump usually crosses the boundary) until a passing period ``p_lo`` (tube
+    error ≤ the run's) and a failing one ``p_hi`` bracket the answer.  It then
+    narrows the bracket by regula falsi on ``log e(p)`` against ``log p``, each
+    guess followed by a probe a factor ``1 + rel_tol`` beside it (towards the
+    bracket's far end), until ``p_hi / p_lo − 1 < rel_tol`` (the count is then within
+    about ``rel_tol`` of the boundary's).  The tube error need not be monotone in the
     period, so the result is the boundary between a passing and a failing period on
     that path, not necessarily the largest passing period.
 
     ``screen``, when given, is a cheaper simulation of the same problem (a looser
-    solver tolerance): the bracket is found and narrowed with it, and only the
-    answer is simulated by ``rerun``.  If that run does not keep the tube, the
-    period steps down by factors ``1 + rel_tol`` (``rerun`` each time) until one
-    does, and ``(1 + rel_tol)`` times the answer is simulated by ``rerun`` too: if it
-    keeps the tube after all, the period steps up (at most 4 times each way; then
-    the search is redone with ``rerun``).  So both sides of the reported boundary
-    are full-tolerance runs, and the reported period, count and tube error are
-    ``rerun``'s.
+    solver tolerance): the bracket is found and narrowed with it.  When its tube
+    errors on both sides of the boundary are at least :data:`SCREEN_CONFIDENCE`
+    (relative) clear of the target, its verdicts stand and the screened run is
+    reported (``confirmed`` is False).  Otherwise the answer is simulated by
+    ``rerun``: if that run does not keep the tube, the period steps down by factors
+    ``1 + rel_tol`` (``rerun`` each time) until one does, and ``(1 + rel_tol)`` times
+    the answer is simulated by ``rerun`` too: if it keeps the tube after all, the
+    period steps up (at most 4 times each way; then the search is redone with
+    ``rerun``).  Then both sides of the reported boundary are full-tolerance runs,
+    and the reported period, count and tube error are ``rerun``'s.
 
     Raises
     ------
@@ -123,7 +135,7 @@ def periodic_baseline(
     probe = screen if screen is not None else rerun
     key = "screen" if screen is not None else "full"
     found: Run | None
-    lo, found = _boundary(
+    lo, found, hi, e_hi = _boundary(
         lambda p: attempt(p, probe, key),
         target=target,
         start=min(duration / max(run.n_samples, 1), duration),
@@ -131,7 +143,8 @@ def periodic_baseline(
         rel_tol=rel_tol,
         budget=max_evaluations,
     )
-    if screen is not None:
+    confirmed = screen is None
+    if screen is not None and not _clear(found.tube_error, e_hi, target):
         found = None
         for _ in range(4):
             trial, err = attempt(lo, rerun, "full")
@@ -141,14 +154,15 @@ def periodic_baseline(
             lo /= 1.0 + rel_tol
         climbed = 0
         while found is not None and climbed < 4:  # the boundary's failing side, at full tolerance
-            trial, err = attempt(lo * (1.0 + rel_tol), rerun, "full")
+            hi = lo * (1.0 + rel_tol)
+            trial, err = attempt(hi, rerun, "full")
             if err > target:
                 break
-            lo, found, climbed = lo * (1.0 + rel_tol), trial, climbed + 1
+            lo, found, climbed = hi, trial, climbed + 1
         if found is not None and climbed == 4:
             found = None  # the screen erred low all along: search again with full runs
         if found is None:  # the screening runs misled the search: search with full runs
-            lo, found = _boundary(
+            lo, found, hi, _ = _boundary(
                 lambda p: attempt(p, rerun, "full"),
                 target=target,
                 start=lo,
@@ -156,17 +170,55 @@ def periodic_baseline(
                 rel_tol=rel_tol,
                 budget=max_evaluations,
             )
+        confirmed = True
     assert found is not None
     ratio = run.n_events / found.n_events if found.n_events else math.inf
     return PeriodicBaseline(
         period=lo,
+        failing_period=hi,
         events=found.n_events,
         tube_error=found.tube_error,
         target=target,
         ratio=ratio,
         evaluations=counts["full"],
         screening=counts["screen"],
+        confirmed=confirmed,
     )
+
+
+#: The screen's verdict on a period stands, unrerun, when its tube error is this far
+#: (relative to the target) on its side of the target: more than five times the
+#: largest change of the tube error between the screening and the full tolerance
+#: measured near the target on the shipped models, 9.4e-4 (``python -m
+#: benchmarks.baseline``; docs/route_laws.md §8).
+SCREEN_CONFIDENCE = 5e-3
+
+
+def _clear(e_pass: float, e_fail: float, target: float) -> bool:
+    """Whether both sides of the screened boundary are clear of the target."""
+    margin = SCREEN_CONFIDENCE * target
+    return e_pass <= target - margin and e_fail >= target + margin
+
+
+def _jump(period: float, err: float, target: float, rel_tol: float) -> float:
+    """The next period to try from one on the wrong side of the boundary.
+
+    Periodic sampling's tube error grows about like ``p^k`` with ``k ≥ 1`` (the
+    held input errs linearly in the time since the sample), so ``p · target / e(p)``
+    lies across the boundary from ``p``: one step brackets it when that holds.  The
+    step is at least a factor ``1 + rel_tol`` and at most 4; a failed run (``e =
+    inf``) halves the period.
+    """
+    if not math.isfinite(err):
+        return 0.5 * period
+    if err <= 0.0:
+        return 4.0 * period
+    factor = target / err
+    if factor >= 1.0:
+        factor = min(max(factor, 1.0 + rel_tol), 4.0)
+    else:
+        factor = max(min(factor, 1.0 / (1.0 + rel_tol)), 0.25)
+    return factor * period
 
 
 def _boundary(
@@ -177,17 +229,22 @@ def _boundary(
     duration: float,
     rel_tol: float,
     budget: int,
-) -> tuple[float, Run]:
-    """Bracket and narrow the passing/failing boundary (see :func:`periodic_baseline`)."""
+) -> tuple[float, Run, float, float]:
+    """Bracket and narrow the passing/failing boundary (see :func:`periodic_baseline`).
+
+    Returns the passing period, its run, and the failing period just above it with
+    its tube error (``inf`` and ``inf`` when every period up to the run's duration
+    passes).
+    """
     evaluations = 1
     trial, err = attempt(start)
     lo = hi = start
-    good, e_lo, e_hi = None, math.nan, math.nan
+    good, e_lo, e_hi = None, math.nan, math.inf
     if err <= target:
         good, e_lo = trial, err
         hi = math.inf
         while hi == math.inf and lo < duration:
-            cand = min(2.0 * lo, duration)
+            cand = min(_jump(lo, err, target, rel_tol), duration)
             trial, err = attempt(cand)
             evaluations += 1
             if err <= target:
@@ -196,11 +253,11 @@ def _boundary(
                 hi, e_hi = cand, err
     else:
         e_hi = err
-        halvings = 0
+        steps = 0
         while good is None:
-            lo *= 0.5
-            halvings += 1
-            if halvings > 20:
+            lo = _jump(lo, err, target, rel_tol)
+            steps += 1
+            if steps > 40 or lo < start * 2.0**-20:
                 raise SimulationError(
                     f"periodic_baseline: no period down to {lo:.3g} keeps the tube error "
                     f"≤ {target:.4g}"
@@ -211,19 +268,25 @@ def _boundary(
                 good, e_lo = trial, err
             else:
                 hi, e_hi = lo, err
+    probe = 0  # after a guess: +1 probe just above a passing one, -1 just below a failing one
     while hi < math.inf and hi / lo - 1.0 > rel_tol and evaluations < budget:
-        mid = math.sqrt(lo * hi)
-        if 0 < e_lo < target < e_hi < math.inf:
-            slope = (math.log(e_hi) - math.log(e_lo)) / (math.log(hi) - math.log(lo))
-            guess = math.exp(math.log(lo) + (math.log(target) - math.log(e_lo)) / slope)
-            width = math.log(hi / lo)
-            if math.log(guess / lo) > 0.25 * width and math.log(hi / guess) > 0.25 * width:
-                mid = guess
-        trial, err = attempt(mid)
+        if probe > 0:
+            cand = lo * (1.0 + rel_tol)
+        elif probe < 0:
+            cand = hi / (1.0 + rel_tol)
+        else:
+            cand = math.sqrt(lo * hi)
+            if 0 < e_lo < target < e_hi < math.inf and e_hi > e_lo:
+                slope = (math.log(e_hi) - math.log(e_lo)) / (math.log(hi) - math.log(lo))
+                guess = math.exp(math.log(lo) + (math.log(target) - math.log(e_lo)) / slope)
+                pad = math.sqrt(1.0 + rel_tol)
+                cand = min(max(guess, lo * pad), hi / pad)
+        trial, err = attempt(cand)
         evaluations += 1
         if err <= target:
-            lo, good, e_lo = mid, trial, err
+            lo, good, e_lo = cand, trial, err
         else:
-            hi, e_hi = mid, err
+            hi, e_hi = cand, err
+        probe = 0 if probe else (1 if err <= target else -1)
     assert good is not None  # a passing period was found above
-    return lo, good
+    return lo, good, hi, e_hi

@@ -157,8 +157,16 @@ def build_report(solution: Solution) -> dict[str, Any]:
             "periodic_equivalent_period": _num(base.period) if base else None,
             "events_over_periodic": _num(base.ratio) if base else None,
             "more_than_periodic": (run.n_events > base.events) if base else None,
+            "periodic_equivalent_tube_error": _num(base.tube_error) if base else None,
+            "periodic_failing_period": _num(base.failing_period) if base else None,
             "periodic_runs": (
-                {"full_tolerance": base.evaluations, "screening": base.screening} if base else None
+                {
+                    "full_tolerance": base.evaluations,
+                    "screening": base.screening,
+                    "reported_at_full_tolerance": base.confirmed,
+                }
+                if base
+                else None
             ),
             "a_priori_period": _num(h) if h is not None else None,
             "a_priori_events": a_priori_events(run.legs, h) if h is not None else None,

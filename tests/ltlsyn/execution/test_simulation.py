@@ -11,7 +11,7 @@ from abstraction.dynamics.function_law import FunctionLaw
 from abstraction.dynamics.laws import AffineLaw
 from abstraction.dynamics.systems import InputAffine, single_integrator
 from ltlsyn.exceptions import ExecutionFailure, SimulationError, TriggerError, ZenoError
-from ltlsyn.execution.baseline import periodic_baseline
+from ltlsyn.execution.baseline import SCREEN_CONFIDENCE, periodic_baseline
 from ltlsyn.execution.delays import ConstantDelay, UniformDelay
 from ltlsyn.execution.linearization import estimate_constants
 from ltlsyn.execution.lyapunov import lyapunov_constants
@@ -315,9 +315,17 @@ def test_periodic_baseline_on_example1(example1_unit_run):
 
 
 @pytest.mark.parametrize("screen_rtol", [1e-5, 1e-2])
-def test_periodic_baseline_screened_answer_is_a_full_tolerance_run(example1_unit_run, screen_rtol):
-    """With a screen the reported figures are those of a run at the full tolerance."""
+def test_periodic_baseline_screened_boundary_holds_at_full_tolerance(
+    example1_unit_run, screen_rtol
+):
+    """With a screen, the boundary it reports is the boundary at the full tolerance too.
+
+    Either the reported run is a full-tolerance run (``confirmed``), or the screen's
+    verdicts were clear of the target and full-tolerance runs give the same verdicts
+    on both sides.
+    """
     dyn, law, x0 = example1()
+    target = example1_unit_run.tube_error
 
     def rerun(trigger, rtol=1e-8):
         opts = SimulationOptions(rtol=rtol, atol=rtol * 1e-2)
@@ -327,10 +335,20 @@ def test_periodic_baseline_screened_answer_is_a_full_tolerance_run(example1_unit
         example1_unit_run, rerun, screen=lambda trig: rerun(trig, screen_rtol), rel_tol=1e-2
     )
     check = rerun(PeriodicTrigger(period=base.period))
-    assert check.tube_error == base.tube_error <= example1_unit_run.tube_error
-    assert check.n_events == base.events
-    assert base.evaluations >= 1 and base.screening >= 2
+    above = rerun(PeriodicTrigger(period=base.failing_period))
+    assert check.tube_error <= target < above.tube_error
+    assert base.failing_period / base.period - 1 <= 1e-2 + 1e-12
+    if base.confirmed:
+        assert check.tube_error == base.tube_error and check.n_events == base.events
+        assert base.evaluations >= 1
+    else:
+        assert base.evaluations == 0
+        screened = rerun(PeriodicTrigger(period=base.period), screen_rtol)
+        assert screened.tube_error == base.tube_error and screened.n_events == base.events
+        assert base.tube_error <= target * (1 - SCREEN_CONFIDENCE)
+    assert base.screening >= 2
     plain = periodic_baseline(example1_unit_run, rerun, rel_tol=1e-2)
+    assert plain.confirmed and plain.evaluations >= 2
     assert base.events == pytest.approx(plain.events, rel=0.03)
 
 
