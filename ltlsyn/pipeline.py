@@ -299,12 +299,13 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
     start = time.perf_counter()
     timings: dict[str, float] = {}
 
-    def stage(name: str, fn: Callable[[], Any]) -> Any:
+    def stage(name: str, fn: Callable[[], Any], *, optional: bool = False) -> Any:
         progress(name)
         t = time.perf_counter()
         out = fn()
         timings[name] = time.perf_counter() - t
-        _check_time(problem, start, name)
+        if not optional:  # an optional stage that ran over keeps its result
+            _check_time(problem, start, name)
         return out
 
     aut = stage("automaton", lambda: robust_automaton(problem))
@@ -381,16 +382,27 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
             timings=timings,
         )
     base = None
+    skipped: dict[str, str] = {}
+    limit = problem.limits.time_limit
     if baseline and run.n_events > 0:
-        # a periodic run stops once it breaks the tube it must keep
-        full = dataclasses.replace(_options(problem), tube_limit=max(run.tube_error, 1e-300))
-        loose = _screening_options(full)
-        base = stage(
-            "periodic_baseline",
-            lambda: periodic_baseline(
-                run, lambda trig: rerun(trig, full), screen=lambda trig: rerun(trig, loose)
-            ),
-        )
+        # an optional stage: the time limit skips it, and never loses the solution
+        if limit is not None and time.perf_counter() - start > limit:
+            skipped["periodic_baseline"] = f"the time limit of {limit:g} s was reached before it"
+        else:
+            # a periodic run stops once it breaks the tube it must keep
+            full = dataclasses.replace(_options(problem), tube_limit=max(run.tube_error, 1e-300))
+            loose = _screening_options(full)
+
+            try:
+                base = stage(
+                    "periodic_baseline",
+                    lambda: periodic_baseline(
+                        run, lambda trig: rerun(trig, full), screen=lambda trig: rerun(trig, loose)
+                    ),
+                    optional=True,
+                )
+            except ResourceLimitError as exc:  # the time limit struck during the search
+                skipped["periodic_baseline"] = str(exc)
     timings["total"] = time.perf_counter() - start
     status = verification.status
     return Solution(
@@ -405,6 +417,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         baseline=base,
         a_priori_period=a_priori,
         timings=timings,
+        skipped=skipped,
     )
 
 

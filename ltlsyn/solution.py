@@ -102,6 +102,9 @@ class Solution:
         Why the execution failed (the run is then the part up to the failure).
     timings : dict
         Seconds per stage.
+    skipped : dict
+        Optional stages that did not run (or did not finish), with the reason: the
+        periodic baseline when the time limit struck first.
     """
 
     problem: Problem
@@ -116,6 +119,7 @@ class Solution:
     a_priori_period: float | None = None
     failure: Failure | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)
 
     def _repr_html_(self) -> str:
         """Jupyter: a summary table (``ltlsyn.io.plots.plot_workspace`` draws the figure)."""

@@ -145,14 +145,16 @@ def _load(path: str) -> Any:
 
 def run_solve(args: argparse.Namespace) -> int:
     """Run ``ltlsyn solve``; returns the exit status."""
+    import time
     from dataclasses import replace
+    from pathlib import Path
 
+    from ltlsyn.cli.progress import Progress
     from ltlsyn.io.output import OutputDir
     from ltlsyn.io.report import write_error_report, write_outputs
     from ltlsyn.pipeline import solve
 
     say = (lambda _msg: None) if args.quiet else (lambda msg: print(msg, flush=True))
-    from pathlib import Path
 
     out = OutputDir(args.out or Path("out") / Path(args.model).stem, force=args.force)
     current = {"stage": "load"}
@@ -165,22 +167,47 @@ def run_solve(args: argparse.Namespace) -> int:
         say(f"{problem.name}: {problem.formula.text}   (ε = {problem.eps:g})")
         say(f"  robust formula  {problem.robust.text}")
 
+        show = Progress(quiet=args.quiet)
+
         def progress(stage: str) -> None:
             current["stage"] = stage
-            say(f"  {stage} …")
+            show.start(stage)
 
+        started = time.perf_counter()
         with _time_limit(limit):
             solution = solve(problem, progress=progress, baseline=not args.no_baseline)
+            show.done()
             current["stage"] = "output"
-            write_outputs(solution, out, figures=not args.no_figures)
+            late = limit is not None and time.perf_counter() - started > limit
+            show.start("figures and files")
+            write_outputs(
+                solution,
+                out,
+                figures=not args.no_figures and not late,
+                figures_skipped=f"the time limit of {limit:g} s was reached" if late else None,
+            )
+            show.done()
     except BaseException as exc:
         if isinstance(exc, KeyboardInterrupt | SystemExit):
             raise
         write_error_report(out, args.model, current["stage"], exc, problem=problem)
         raise
     _print_summary(solution, say)
+    report = out.path / "report.json"
+    for stage, why in _skipped(report).items():
+        say(f"  skipped         {stage}: {why}")
     say(f"  results in {out.path}/")
     return _EXIT[solution.status]
+
+
+def _skipped(report: Any) -> dict[str, str]:
+    """The optional stages ``report.json`` says were skipped."""
+    import json
+
+    try:
+        return dict(json.loads(report.read_text()).get("skipped") or {})
+    except (OSError, ValueError):
+        return {}
 
 
 def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:

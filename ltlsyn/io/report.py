@@ -118,6 +118,7 @@ def build_report(solution: Solution) -> dict[str, Any]:
         "laws": None,
         "controller": _controller(solution),
         "timings": {k: round(v, 6) for k, v in solution.timings.items()},
+        "skipped": dict(solution.skipped),
     }
     if solution.abstraction is not None:
         a = solution.abstraction
@@ -278,15 +279,29 @@ def run_csv(run: Run) -> str:
     return buf.getvalue()
 
 
-def write_outputs(solution: Solution, out: OutputDir, *, figures: bool = True) -> list[str]:
-    """Write every output file of ``solution`` into ``out``; returns the names written."""
-    import json
+def write_outputs(
+    solution: Solution,
+    out: OutputDir,
+    *,
+    figures: bool = True,
+    figures_skipped: str | None = None,
+) -> list[str]:
+    """Write every output file of ``solution`` into ``out``; returns the names written.
 
+    The figures are an optional stage: they are timed (``timings.figures`` in
+    ``report.json``; ``timings.total`` is the solve's), and when they cannot be drawn
+    (the time limit strikes, or drawing fails) every other file is still written and
+    ``report.json`` says why under ``skipped``.  ``figures_skipped`` gives the reason
+    when the caller skips them (``figures=False`` without a reason: the user asked).
+    ``report.json`` is written last.
+    """
+    import json
+    import time
+
+    from ltlsyn.exceptions import ResourceLimitError
     from ltlsyn.io.plots import save_figures
 
     written = []
-    data = build_report(solution)
-    written.append(out.write_text("report.json", json.dumps(data, indent=2) + "\n").name)
     written.append(out.write_text("buchi.hoa", solution.aut.hoa).name)
     if solution.abstraction is not None:
         cells = solution.planning.plan_cells() if solution.planning is not None else ()
@@ -298,10 +313,26 @@ def write_outputs(solution: Solution, out: OutputDir, *, figures: bool = True) -
     bundle = controller_json(solution) if solution.failure is None else None
     if bundle is not None:
         written.append(out.write_text("controller.json", bundle).name)
+    skipped: dict[str, str] = {}
+    seconds = None
     if solution.run is not None:
         written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)
         if figures:
-            written.extend(save_figures(solution.problem, solution.run, out))
+            start = time.perf_counter()
+            try:
+                written.extend(save_figures(solution.problem, solution.run, out))
+            except ResourceLimitError as exc:
+                skipped["figures"] = str(exc)
+            except Exception as exc:  # an optional stage: it never loses the run
+                skipped["figures"] = f"drawing failed: {type(exc).__name__}: {exc}"
+            seconds = time.perf_counter() - start
+        elif figures_skipped:
+            skipped["figures"] = figures_skipped
+    data = build_report(solution)
+    data["skipped"].update(skipped)
+    if seconds is not None:
+        data["timings"]["figures"] = round(seconds, 6)
+    written.insert(0, out.write_text("report.json", json.dumps(data, indent=2) + "\n").name)
     return written
 
 

@@ -125,3 +125,62 @@ def test_the_sliver_start_of_the_3d_model_is_a_failed_run_not_a_traceback(tmp_pa
     data = report(out)
     if code == 1:
         assert data["failure"]["cause"] == "sliver_law" and "sliver" in data["failure"]["message"]
+
+
+# ------------------------------------------------------- optional stages
+
+
+def test_the_time_limit_in_the_baseline_keeps_the_solution(tmp_path, monkeypatch, capsys):
+    """The deadline strikes in the optional baseline: the run is kept, the figures skipped."""
+    import time
+
+    from ltlsyn.cli.deadline import can_interrupt
+
+    if not can_interrupt():
+        pytest.skip("no SIGALRM on this platform: --time-limit cannot interrupt a stage")
+
+    def slow(run, rerun, **kwargs):
+        time.sleep(30)  # interrupted by the deadline
+        raise AssertionError("the deadline did not strike")
+
+    monkeypatch.setattr(pipeline, "periodic_baseline", slow)
+    out = tmp_path / "out"
+    code = main(
+        ["solve", str(MODELS / "paper_example1.toml"), "--out", str(out), "--time-limit", "3"]
+    )
+    text = capsys.readouterr().out
+    assert code == 0
+    data = report(out)
+    assert data["status"] == "satisfied" and data["simulation"]["events"] == 9
+    assert set(data["skipped"]) == {"periodic_baseline", "figures"}
+    assert "time limit of 3 s" in data["skipped"]["periodic_baseline"]
+    assert data["simulation"]["periodic_equivalent_events"] is None
+    assert (out / "trajectory.csv").exists() and not (out / "workspace.png").exists()
+    assert "skipped         periodic_baseline" in text and "skipped         figures" in text
+
+
+def test_figures_that_fail_to_draw_lose_nothing_else(tmp_path, monkeypatch, capsys):
+    import ltlsyn.io.plots as plots
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("no display")
+
+    monkeypatch.setattr(plots, "save_figures", broken)
+    out = tmp_path / "out"
+    code = main(["solve", str(MODELS / "paper_example1.toml"), "--out", str(out), "--no-baseline"])
+    assert code == 0
+    data = report(out)
+    assert data["status"] == "satisfied"
+    assert data["skipped"] == {"figures": "drawing failed: RuntimeError: no display"}
+    assert data["timings"]["figures"] >= 0.0
+    assert (out / "trajectory.csv").exists() and (out / "buchi.hoa").exists()
+    assert "skipped         figures: drawing failed" in capsys.readouterr().out
+
+
+def test_report_times_the_figures_apart_from_the_solve(tmp_path):
+    out = tmp_path / "out"
+    assert main(["solve", str(MODELS / "paper_example1.toml"), "--out", str(out), "--quiet"]) == 0
+    timings = report(out)["timings"]
+    stages = sum(v for k, v in timings.items() if k not in ("total", "figures"))
+    assert timings["figures"] > 0.0 and stages <= timings["total"]
+    assert (out / "workspace.png").exists() and report(out)["skipped"] == {}
