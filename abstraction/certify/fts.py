@@ -25,7 +25,7 @@ import numpy as np
 from abstraction.exceptions import GeometryError
 from abstraction.partition.simplicial import Partition
 
-__all__ = ["FTS", "fts_to_dot"]
+__all__ = ["FTS", "cell_positions", "fts_to_dot"]
 
 
 def _frozen_array(values: Any, dtype: Any, name: str) -> np.ndarray:
@@ -224,8 +224,10 @@ def fts_to_dot(fts: FTS, *, name: str = "fts", highlight: Iterable[int] = ()) ->
     ...
     """
     marked = set(int(c) for c in highlight)
+    pos = cell_positions(fts)
     lines = [f"digraph {_dot_id(name)} {{", "  node [shape=box, fontname=Helvetica];"]
-    pos = _positions(fts)
+    if pos is not None:
+        lines.insert(0, "// render at the cells' positions: neato -n2 -Tsvg fts.dot -o fts.svg")
     for c, lab in enumerate(fts.labels):
         text = _dot_id(f"c{c}\n{{{', '.join(sorted(lab))}}}").replace("\n", "\\n")
         style = ', style=filled, fillcolor="#ffe08a"' if c in marked else ""
@@ -237,8 +239,19 @@ def fts_to_dot(fts: FTS, *, name: str = "fts", highlight: Iterable[int] = ()) ->
     return "\n".join(lines) + "\n"
 
 
-def _positions(fts: FTS) -> np.ndarray | None:
-    """Node positions in points: cell centres scaled so that cells sit ~60 points apart."""
+def cell_positions(fts: FTS) -> np.ndarray | None:
+    """Drawing positions of the cells in points, shape ``(C, 2)`` (None without centres).
+
+    The first two coordinates of the cell centres, shifted to start at 0 and scaled
+    so that neighbouring cells sit about 60 points apart (what ``neato -n2`` reads
+    from ``pos``).
+
+    Examples
+    --------
+    >>> fts = FTS.from_edges([set(), set()], [(0, 1)], centres=[[0.0, 0.0], [1.0, 0.0]])
+    >>> cell_positions(fts).round(1).tolist()
+    [[0.0, 0.0], [84.9, 0.0]]
+    """
     if fts.centres is None or fts.n_cells == 0:
         return None
     xy = np.asarray(fts.centres, dtype=float)[:, :2]

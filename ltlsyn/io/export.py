@@ -20,7 +20,7 @@ from collections.abc import Iterable
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
 
-from abstraction.certify.fts import FTS, fts_to_dot
+from abstraction.certify.fts import FTS, cell_positions, fts_to_dot
 from ltlsyn.exceptions import ProductError, ResourceLimitError
 from ltlsyn.planning.lasso import Lasso
 from ltlsyn.planning.plans import Plan, Step
@@ -153,18 +153,28 @@ def product_to_dot(
     on_lasso = {int(prod.sources[k]) for k in prefix + cycle} | {
         int(prod.targets[k]) for k in prefix + cycle
     }
+    pos = _state_positions(prod)
     lines = [
         f"digraph {_quote(name)} {{",
         "  rankdir=LR;",
         "  node [shape=circle, fontname=Helvetica, fontsize=10];",
         "  edge [fontname=Helvetica, fontsize=9];",
     ]
+    if pos is not None:  # small nodes at the cells' places; the atoms as tooltips
+        lines.insert(0, "// render over the workspace: neato -n2 -Tsvg product.dot -o product.svg")
+        lines[3] = (
+            "  node [shape=circle, fixedsize=true, width=0.42, fontname=Helvetica, fontsize=7];"
+        )
     atoms = frozenset(prod.aut.atoms)
     accepting = prod.accepting
     for s in np.flatnonzero(keep).tolist():
         cell, q = int(prod.cells[s]), int(prod.aut_states[s])
-        label = ", ".join(sorted(prod.fts.labels[cell] & atoms))
-        attrs = [f"label={_quote(f'c{cell} q{q}' + chr(10) + '{' + label + '}')}"]
+        label = "{" + ", ".join(sorted(prod.fts.labels[cell] & atoms)) + "}"
+        if pos is None:
+            attrs = [f"label={_quote(f'c{cell} q{q}' + chr(10) + label)}"]
+        else:
+            attrs = [f"label={_quote(f'c{cell}' + chr(10) + f'q{q}')}", f"tooltip={_quote(label)}"]
+            attrs.append(f'pos="{pos[s][0]:.1f},{pos[s][1]:.1f}"')
         if accepting[s]:
             attrs.append("peripheries=2")
         if s in on_lasso:
@@ -172,7 +182,8 @@ def product_to_dot(
         lines.append(f"  s{s} [{', '.join(attrs)}];")
     for i, s in enumerate(prod.initial.tolist()):
         if keep[s]:
-            lines.append(f'  init{i} [shape=point, label=""];')
+            at = "" if pos is None else f', pos="{pos[s][0] - 30.0:.1f},{pos[s][1]:.1f}"'
+            lines.append(f'  init{i} [shape=point, label=""{at}];')
             lines.append(f"  init{i} -> s{s};")
     for k in np.flatnonzero(keep[prod.sources] & keep[prod.targets]).tolist():
         attrs = []
@@ -183,6 +194,23 @@ def product_to_dot(
         lines.append(f"  s{int(prod.sources[k])} -> s{int(prod.targets[k])}{suffix};")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def _state_positions(prod: Product) -> np.ndarray | None:
+    """Drawing positions of the product's states in points (None without cell centres).
+
+    A state ``(c, q)`` sits at twice its cell's position (:func:`cell_positions`),
+    moved by 20 points in the direction ``2π q / |Q|``: the copies of one cell for the
+    automaton's states stand in a small ring around it, and a plan's lasso is drawn
+    over the workspace, where it goes.
+    """
+    cells = cell_positions(prod.fts)
+    if cells is None:
+        return None
+    angle = 2.0 * np.pi * prod.aut_states / max(prod.aut.n_states, 1)
+    ring = 20.0 * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    out = 2.0 * cells[prod.cells] + ring  # twice the FTS drawing's spacing: room for the ring
+    return out - out.min(axis=0)
 
 
 def fts_plan_to_dot(fts: FTS, plan: Plan | None = None, *, name: str = "fts") -> str:

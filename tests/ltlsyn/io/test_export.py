@@ -26,6 +26,8 @@ from tests.reference.ltl import formulas, lassos, to_spot
 
 DOT = shutil.which("dot")
 NODE = re.compile(r'^  (s\d+) \[label="c(\d+) q(\d+)\\n\{([^}]*)\}"(.*)\];$')
+# with cell centres: small nodes at their places, the atoms as a tooltip
+PLACED = re.compile(r'^  (s\d+) \[label="c(\d+)\\nq(\d+)", tooltip="\{([^}]*)\}"(.*)\];$')
 # drawing a case translates a formula and searches a product: slow, sometimes rejected
 SLOW_DRAWS = [HealthCheck.too_slow, HealthCheck.filter_too_much]
 EDGE = re.compile(r"^  (s\d+) -> (s\d+)(?: \[(.*)\])?;$")
@@ -35,7 +37,7 @@ def parse(text: str) -> tuple[dict, list]:
     """Nodes {name: (cell, q, label, attrs)} and edges [(u, v, attrs)] of our DOT text."""
     nodes, edges = {}, []
     for line in text.splitlines():
-        if m := NODE.match(line):
+        if m := NODE.match(line) or PLACED.match(line):
             nodes[m[1]] = (int(m[2]), int(m[3]), m[4], m[5])
         elif m := EDGE.match(line):
             edges.append((m[1], m[2], m[3] or ""))
@@ -223,3 +225,51 @@ def test_the_fts_dot_of_a_shipped_model_renders_at_its_cell_positions(name):
     ref = np.asarray(fts.centres)[:, :2]
     scale = np.ptp(xy[:, 0]) / np.ptp(ref[:, 0])
     assert np.allclose((xy - xy.min(0)) / scale, ref - ref.min(0), atol=0.05 * np.ptp(ref))
+
+
+SHIPPED = ["reach_avoid_affine", "paper_example2", "patrol_rooms", "single_integrator_3d"]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(NEATO is None, reason="Graphviz 'neato' is not installed")
+@pytest.mark.parametrize("name", SHIPPED)
+def test_the_dot_files_of_a_shipped_model_render_with_the_documented_command(name, tmp_path):
+    """README: ``neato -n2 -Tsvg fts.dot`` and ``… product.dot``, each within 10 s.
+
+    The product's lasso is drawn over the workspace: each drawn state sits at (twice)
+    its cell's drawing position, within the 20-point ring of the automaton states.
+    """
+    import ltlsyn
+    from abstraction.certify.fts import cell_positions, fts_to_dot
+    from ltlsyn.io.export import planning_files
+
+    problem = ltlsyn.load_problem(f"models/{name}.toml")
+    fts = ltlsyn.abstract(problem).fts
+    planning = ltlsyn.plan_problem(problem, fts, ltlsyn.robust_automaton(problem))
+    texts = {"fts": fts_to_dot(fts, highlight=planning.plan_cells())}
+    texts["product"] = planning_files(planning)["product.dot"]
+    placed = {}
+    for kind, text in texts.items():
+        assert "neato -n2 -Tsvg" in "".join(text.splitlines()[:2])
+        svg = subprocess.run(
+            [NEATO, "-n2", "-Tsvg"], input=text, capture_output=True, text=True, timeout=10
+        )
+        assert svg.returncode == 0 and "<svg" in svg.stdout, svg.stderr
+        plain = subprocess.run(
+            [NEATO, "-n2", "-Tplain"], input=text, capture_output=True, text=True, timeout=10
+        )
+        placed[kind] = {
+            parts[1]: (float(parts[2]), float(parts[3]))
+            for parts in (line.split() for line in plain.stdout.splitlines())
+            if parts[0] == "node" and not parts[1].startswith("init")
+        }
+    product = planning.product
+    cells = cell_positions(fts)
+    states = [int(s[1:]) for s in placed["product"]]
+    assert states and len(states) <= 400
+    drawn = np.array([placed["product"][f"s{s}"] for s in states]) * 72.0  # inches → points
+    expected = 2.0 * cells[product.cells[states]]
+    offset = drawn - expected
+    # one common shift (the drawing starts at 0), then each within the ring's radius
+    offset -= np.median(offset, axis=0)
+    assert np.all(np.linalg.norm(offset, axis=1) <= 2 * 20.0 + 1.0)
