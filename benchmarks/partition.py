@@ -42,7 +42,7 @@ def scene_3d() -> tuple[Polytope, dict[str, Polytope]]:
         "a_in": contract(box([[0.5, 1.5], [0.5, 1.5], [0.3, 1.2]]), eps),
         "b_in": contract(box([[2.5, 3.6], [2.2, 3.5], [0.5, 1.8]]), eps),
         "c_in": contract(hull, eps),
-        "ball_in": contract(Ball(centre=[2.8, 1.0, 2.8], radius=0.7), eps, sides=8),
+        "ball_in": contract(Ball(center=[2.8, 1.0, 2.8], radius=0.7), eps, sides=8),
         "d_near": expand(box([[0.4, 1.4], [2.4, 3.5], [2.0, 3.5]]), eps, sides=4),
         "e_near": expand(box([[2.0, 3.0], [2.0, 2.6], [2.4, 3.4]]), eps, sides=4),
     }

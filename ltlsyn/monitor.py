@@ -49,7 +49,7 @@ class Membership:
     """A region's 1-Lipschitz membership function: ``g(x) ≤ 0`` iff ``x`` is in the region."""
 
     name: str
-    centre: np.ndarray | None = None
+    center: np.ndarray | None = None
     radius: float | None = None
     A: np.ndarray | None = None
     b: np.ndarray | None = None
@@ -62,7 +62,7 @@ class Membership:
         """Membership values at the points ``x`` (shape (N, n)); ≤ 0 inside."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         if self.radius is not None:
-            return np.linalg.norm(x - np.asarray(self.centre), axis=1) - self.radius
+            return np.linalg.norm(x - np.asarray(self.center), axis=1) - self.radius
         assert self.A is not None and self.b is not None  # checked at construction
         return np.max(x @ self.A.T - self.b, axis=1)
 
@@ -75,16 +75,16 @@ def membership(name: str, region: object) -> Membership:
     Examples
     --------
     >>> from types import SimpleNamespace
-    >>> g = membership("r", SimpleNamespace(centre=[0.0, 0.0], radius=1.0))
+    >>> g = membership("r", SimpleNamespace(center=[0.0, 0.0], radius=1.0))
     >>> g([[2.0, 0.0], [0.0, 0.5]]).tolist()
     [1.0, -0.5]
     """
     radius = getattr(region, "radius", None)
     if radius is not None:
-        centre = getattr(region, "centre", None)
-        if centre is None:
-            centre = region.center  # type: ignore[attr-defined]
-        return Membership(name=name, centre=np.asarray(centre, dtype=float), radius=float(radius))
+        center = getattr(region, "center", None)
+        if center is None:
+            center = region.centre  # type: ignore[attr-defined] # the alias
+        return Membership(name=name, center=np.asarray(center, dtype=float), radius=float(radius))
     A = np.asarray(getattr(region, "A"), dtype=float)  # noqa: B009 - any object with A, b
     b = np.asarray(getattr(region, "b"), dtype=float)  # noqa: B009
     norms = np.linalg.norm(A, axis=1)
@@ -240,7 +240,7 @@ def timeline(
     A point moving right at unit speed through the unit ball around (2, 0):
 
     >>> from types import SimpleNamespace
-    >>> g = membership("r", SimpleNamespace(centre=[2.0, 0.0], radius=1.0))
+    >>> g = membership("r", SimpleNamespace(center=[2.0, 0.0], radius=1.0))
     >>> tl = timeline(lambda s: np.stack([s, 0 * s], axis=-1), [g], np.linspace(0, 4, 3), speed=1.0)
     >>> tl.times.round(12).tolist(), [sorted(w) for w in tl.word()]
     ([1.0, 3.0], [[], ['r'], []])

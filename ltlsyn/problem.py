@@ -308,7 +308,7 @@ class Problem:
 def _meets(region: Region, ws: Polytope) -> bool:
     """Whether a region and the workspace share a point of positive measure (or, a ball, any)."""
     if isinstance(region, Ball):
-        c = np.asarray(region.centre, dtype=float)
+        c = np.asarray(region.center, dtype=float)
         if ws.contains(c):
             return True
         # distance from the centre to the workspace: the projection is a small QP
@@ -332,5 +332,5 @@ def _meets(region: Region, ws: Polytope) -> bool:
 
 def _inside(region: Region, x: np.ndarray) -> bool:
     if isinstance(region, Ball):
-        return bool(np.linalg.norm(x - np.asarray(region.centre)) <= region.radius)
+        return bool(np.linalg.norm(x - np.asarray(region.center)) <= region.radius)
     return bool(region.contains(x))

@@ -70,43 +70,53 @@ def _sphere_directions(n: int, sides: int) -> np.ndarray:
     return np.vstack(rows)
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, init=False)
 class Ball:
     """A closed Euclidean ball, approximated by polytopes where the partition needs one.
 
     Parameters
     ----------
-    centre : array_like, shape (n,)
+    center : array_like, shape (n,)
+        (``centre`` is accepted too, as in the model files.)
     radius : float, > 0
 
     Examples
     --------
-    >>> disc = Ball(centre=[0.0, 0.0], radius=1.0)
+    >>> disc = Ball(center=[0.0, 0.0], radius=1.0)
     >>> inner, outer = disc.inscribed(8), disc.circumscribed(8)
     >>> inner.volume < disc.volume < outer.volume
     True
+    >>> Ball(centre=[1.0, 2.0], radius=0.5).center.tolist()
+    [1.0, 2.0]
     """
 
-    centre: np.ndarray
+    center: np.ndarray
     radius: float
 
-    def __post_init__(self) -> None:
-        centre = _finite_array(self.centre, "centre", "Ball")
-        if centre.ndim != 1 or centre.size < 2:
+    def __init__(self, *, radius: Any, center: Any = None, centre: Any = None) -> None:
+        if (center is None) == (centre is None):
+            raise GeometryError("Ball: give its center once (as center=…, or centre=…, an alias)")
+        center = _finite_array(center if center is not None else centre, "center", "Ball")
+        if center.ndim != 1 or center.size < 2:
             raise DimensionError(
-                f"Ball: centre has shape {centre.shape}; give a point of dimension n >= 2"
+                f"Ball: center has shape {center.shape}; give a point of dimension n >= 2"
             )
-        radius = float(_finite_array(self.radius, "radius", "Ball"))
+        radius = float(_finite_array(radius, "radius", "Ball"))
         if radius <= 0:
             raise EmptyRegionError(f"Ball: radius {radius:g} must be > 0")
-        centre.flags.writeable = False
-        object.__setattr__(self, "centre", centre)
+        center.flags.writeable = False
+        object.__setattr__(self, "center", center)
         object.__setattr__(self, "radius", radius)
+
+    @property
+    def centre(self) -> np.ndarray:
+        """The center (an alias)."""
+        return self.center
 
     @property
     def n(self) -> int:
         """Dimension of the ambient space."""
-        return int(self.centre.size)
+        return int(self.center.size)
 
     @property
     def chebyshev_radius(self) -> float:
@@ -137,10 +147,10 @@ class Ball:
 
         Examples
         --------
-        >>> (Ball(centre=[0, 0], radius=1).inscribed(4).vertices.round(12) + 0.0).tolist()
+        >>> (Ball(center=[0, 0], radius=1).inscribed(4).vertices.round(12) + 0.0).tolist()
         [[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]
         """
-        pts = self.centre + self.radius * self._directions(sides, "inscribed")
+        pts = self.center + self.radius * self._directions(sides, "inscribed")
         return Polytope.from_vertices(pts)
 
     def circumscribed(self, sides: int = 16) -> Polytope:
@@ -151,11 +161,11 @@ class Ball:
 
         Examples
         --------
-        >>> round(Ball(centre=[0, 0], radius=1).circumscribed(4).volume, 9)
+        >>> round(Ball(center=[0, 0], radius=1).circumscribed(4).volume, 9)
         4.0
         """
         dirs = self._directions(sides, "circumscribed")
-        return Polytope(A=dirs, b=dirs @ self.centre + self.radius)
+        return Polytope(A=dirs, b=dirs @ self.center + self.radius)
 
 
 def chebyshev_radius(region: Polytope | Ball) -> float:
@@ -228,7 +238,7 @@ def contract(
     if radius - eps <= 1e-12 * max(1.0, radius):
         raise _empty_after_contraction(name, eps, radius)
     if isinstance(region, Ball):
-        return Ball(centre=region.centre, radius=region.radius - eps).inscribed(sides)
+        return Ball(center=region.center, radius=region.radius - eps).inscribed(sides)
     try:
         return Polytope(A=region.A, b=region.b - eps)
     except EmptyRegionError:  # pragma: no cover - excluded by the radius test
@@ -322,7 +332,7 @@ def expand(
     if int(sides) != sides or sides < 3:
         raise GeometryError(f"expand: sides={sides!r} for region {name!r}; give an integer >= 3")
     if isinstance(region, Ball):
-        return Ball(centre=region.centre, radius=region.radius + eps).circumscribed(sides)
+        return Ball(center=region.center, radius=region.radius + eps).circumscribed(sides)
     if not isinstance(region, Polytope):
         raise GeometryError(
             f"expand: region {name!r} is a {type(region).__name__}; give a Polytope or a Ball"

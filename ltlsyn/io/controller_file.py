@@ -70,7 +70,7 @@ def _sha256(data: bytes) -> str:
 
 def _region(region: Any) -> dict[str, Any]:
     if isinstance(region, Ball):
-        return {"kind": "ball", "center": region.centre.tolist(), "radius": float(region.radius)}
+        return {"kind": "ball", "center": region.center.tolist(), "radius": float(region.radius)}
     return {"kind": "polytope", "A": region.A.tolist(), "b": region.b.tolist()}
 
 

@@ -45,8 +45,8 @@ def region_from_spec(spec: RegionSpec, *, file: str | None = None) -> Region:
     """The region object of a model's region entry (a ball stays a :class:`Ball`)."""
     try:
         if spec.kind == "ball":
-            centre = np.asarray(_given(spec.center, spec.key), dtype=float)
-            return Ball(centre=centre, radius=_given(spec.radius, spec.key))
+            center = np.asarray(_given(spec.center, spec.key), dtype=float)
+            return Ball(center=center, radius=_given(spec.radius, spec.key))
         if spec.kind == "box":
             return box(_given(spec.bounds, spec.key))
         A = np.asarray(_given(spec.A, spec.key), dtype=float)

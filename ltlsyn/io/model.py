@@ -141,9 +141,16 @@ def _shape(value: Any, where: S.Where, name: str, *, allow_ball: bool) -> Region
             raise w.error("a box needs at least 2 dimensions ([[lo, hi], [lo, hi]])")
         return RegionSpec(name=name, kind="box", dimension=len(bounds), bounds=bounds, key=w.key)
     if kind == "ball":
-        ball = S.table(data["ball"], w)
+        ball = dict(S.table(data["ball"], w))
+        spelled = "center"
+        if "centre" in ball:  # the British spelling is an alias
+            if "center" in ball:
+                raise (w / "centre").error(
+                    "give the ball's center once: center, or centre (an alias), not both"
+                )
+            ball["center"], spelled = ball.pop("centre"), "centre"
         S.check_keys(ball, w, required=["center", "radius"], optional=["sides"])
-        center = S.vector(ball["center"], w / "center")
+        center = S.vector(ball["center"], w / spelled)
         radius = S.number(ball["radius"], w / "radius", positive=True)
         sides = S.integer(ball["sides"], w / "sides", minimum=3) if "sides" in ball else None
         if len(center) < 2:

@@ -89,7 +89,7 @@ def _draw_polytope(ax: Any, region: Any, **style: Any) -> None:
 
 def _draw_region(ax: Any, region: Any, **style: Any) -> None:
     if isinstance(region, Ball):
-        cx, cy = np.asarray(region.centre, dtype=float)[:2]
+        cx, cy = np.asarray(region.center, dtype=float)[:2]
         ax.add_patch(Circle((float(cx), float(cy)), region.radius, **style))
     else:
         _draw_polytope(ax, region, **style)
@@ -202,7 +202,7 @@ def plot_workspace(
     for k, (name, region) in enumerate(sorted(problem.regions.items())):
         colours[name] = palette[k % len(palette)]
         _draw_region(ax, region, facecolor=colours[name], alpha=0.25, edgecolor=colours[name])
-        centre = np.asarray(region.centre) if isinstance(region, Ball) else region.chebyshev_centre
+        centre = np.asarray(region.center) if isinstance(region, Ball) else region.chebyshev_centre
         xy = (float(centre[0]), float(centre[1]))
         ax.annotate(name, xy, ha="center", va="center", fontsize=10, weight="bold")
     for atom, poly in sorted(problem.robust_regions().items()):

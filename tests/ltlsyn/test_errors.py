@@ -410,9 +410,9 @@ def test_problem_objects_check_dimensions_and_values(changes, fragments):
 @pytest.mark.parametrize(
     ("build", "error", "fragments"),
     [
-        (lambda: Ball(centre=[0, 0], radius=-1), aexc.EmptyRegionError, ["radius -1", "> 0"]),
-        (lambda: Ball(centre=[0, np.nan], radius=1), aexc.GeometryError, ["centre", "finite"]),
-        (lambda: Ball(centre=[0, 0], radius=np.inf), aexc.GeometryError, ["radius is inf"]),
+        (lambda: Ball(center=[0, 0], radius=-1), aexc.EmptyRegionError, ["radius -1", "> 0"]),
+        (lambda: Ball(center=[0, np.nan], radius=1), aexc.GeometryError, ["center", "finite"]),
+        (lambda: Ball(center=[0, 0], radius=np.inf), aexc.GeometryError, ["radius is inf"]),
         (
             lambda: Polytope(A=[[1, 0], [-1, 0], [0, 1], [0, -1]], b=[-1, -1, 1, 1]),
             aexc.EmptyRegionError,

@@ -56,7 +56,7 @@ def test_every_model_has_a_hand_written_formula():
 
 def inside(region, x):
     if isinstance(region, Ball):
-        return np.linalg.norm(x - np.asarray(region.centre)) <= region.radius
+        return np.linalg.norm(x - np.asarray(region.center)) <= region.radius
     return bool(np.all(region.A @ x <= region.b + 1e-12))
 
 

@@ -61,7 +61,7 @@ def test_ball_crossings_match_the_quadratic_formula(p0, v, c, r, n_grid):
     # no (near-)tangency: the closest approach is not within 1e-6 of the circle
     s_star = np.clip((np.array(c) - np.array(p0)) @ v / (v @ v), 0, 1)
     assume(abs(np.linalg.norm(np.array(p0) + s_star * v - np.array(c)) - r) > 1e-6)
-    g = membership("r", SimpleNamespace(centre=np.array(c), radius=r))
+    g = membership("r", SimpleNamespace(center=np.array(c), radius=r))
     tl = timeline(line(p0, v), [g], np.linspace(0, 1, n_grid), speed=float(np.linalg.norm(v)))
     exact = ball_interval(p0, v, np.array(c), r)
     expected = [] if exact is None else [s for s in exact if 0 < s < 1]
@@ -117,7 +117,7 @@ def test_a_brief_visit_between_two_samples_is_found():
         s = np.asarray(s, float)
         return np.stack([np.cos(2 * np.pi * s), np.sin(2 * np.pi * s)], axis=-1)
 
-    g = membership("blip", SimpleNamespace(centre=np.array([0.0, 1.02]), radius=0.05))
+    g = membership("blip", SimpleNamespace(center=np.array([0.0, 1.02]), radius=0.05))
     tl = timeline(circle, [g], np.array([0.0, 1.0]), speed=2 * np.pi)
     assert [sorted(w) for w in tl.word()] == [[], ["blip"], []]
     # crossing times are where |circle(s) - c| = r, checked independently
@@ -126,7 +126,7 @@ def test_a_brief_visit_between_two_samples_is_found():
 
 
 def test_labels_at_crossings_and_overlaps():
-    g1 = membership("a", SimpleNamespace(centre=np.array([1.0, 0.0]), radius=0.5))
+    g1 = membership("a", SimpleNamespace(center=np.array([1.0, 0.0]), radius=0.5))
     g2 = membership("b", box_region([1.2, -1], [3, 1]))
     tl = timeline(line([0, 0], [1, 0]), [g1, g2], np.linspace(0, 4, 5), speed=1.0)
     np.testing.assert_allclose(tl.times, [0.5, 1.2, 1.5, 3.0], atol=1e-12)
@@ -141,7 +141,7 @@ def test_speed_bound_is_at_least_the_true_speed():
 
 
 def test_bad_grid_is_rejected():
-    g = membership("a", SimpleNamespace(centre=np.zeros(2), radius=1.0))
+    g = membership("a", SimpleNamespace(center=np.zeros(2), radius=1.0))
     from ltlsyn.exceptions import SimulationError
 
     with pytest.raises(SimulationError, match="increasing"):

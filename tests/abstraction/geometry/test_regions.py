@@ -294,16 +294,16 @@ def test_contracted_ball_lies_in_the_exact_contraction(
     seed: int, n: int, fraction: float, sides: int
 ) -> None:
     rng = np.random.default_rng(seed)
-    ball = Ball(centre=rng.uniform(-5, 5, size=n), radius=float(rng.uniform(0.5, 3)))
+    ball = Ball(center=rng.uniform(-5, 5, size=n), radius=float(rng.uniform(0.5, 3)))
     eps = fraction * ball.radius
     inner = contract(ball, eps, sides=sides)
     # every point of the polytope is within r - eps of the centre (vertices suffice:
     # the distance is convex), so its eps-ball lies in the ball
-    assert (np.linalg.norm(inner.vertices - ball.centre, axis=1) <= ball.radius - eps + 1e-9).all()
+    assert (np.linalg.norm(inner.vertices - ball.center, axis=1) <= ball.radius - eps + 1e-9).all()
 
 
 @pytest.mark.parametrize(
-    "region", [box([[0, 4], [0, 2]]), Ball(centre=[1.0, 1.0, 1.0], radius=1.0)]
+    "region", [box([[0, 4], [0, 2]]), Ball(center=[1.0, 1.0, 1.0], radius=1.0)]
 )
 def test_empty_after_contraction_names_region_eps_and_radius(region: Polytope | Ball) -> None:
     radius = chebyshev_radius(region)
@@ -376,13 +376,13 @@ def test_expansion_in_3d_is_sound_and_corners_are_not_overly_inflated(
 @pytest.mark.parametrize("n", [2, 3])
 @pytest.mark.parametrize("sides", [3, 4, 7, 16])
 def test_ball_approximations_are_sound(n: int, sides: int) -> None:
-    ball = Ball(centre=np.arange(n, dtype=float), radius=1.7)
+    ball = Ball(center=np.arange(n, dtype=float), radius=1.7)
     inner, outer = ball.inscribed(sides), ball.circumscribed(sides)
     # inscribed: every vertex on the sphere, so the hull lies in the ball
-    np.testing.assert_allclose(np.linalg.norm(inner.vertices - ball.centre, axis=1), 1.7, rtol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(inner.vertices - ball.center, axis=1), 1.7, rtol=1e-9)
     # circumscribed: every facet supports the ball, so the ball lies inside
-    np.testing.assert_allclose(outer.b - outer.A @ ball.centre, 1.7, rtol=1e-9)
-    assert outer.contains(ball.centre + 1.7 * sphere_directions(n, 500), tol=1e-9).all()
+    np.testing.assert_allclose(outer.b - outer.A @ ball.center, 1.7, rtol=1e-9)
+    assert outer.contains(ball.center + 1.7 * sphere_directions(n, 500), tol=1e-9).all()
     assert inner.volume < ball.volume < outer.volume
     if n == 2:
         assert inner.chebyshev_radius == pytest.approx(1.7 * math.cos(math.pi / sides), rel=1e-9)
@@ -391,26 +391,26 @@ def test_ball_approximations_are_sound(n: int, sides: int) -> None:
 
 @pytest.mark.parametrize("n", [2, 3])
 def test_ball_expansion_is_the_circumscribed_polytope_of_the_larger_ball(n: int) -> None:
-    ball = Ball(centre=np.ones(n), radius=0.8)
+    ball = Ball(center=np.ones(n), radius=0.8)
     outer = expand(ball, 0.25, sides=12)
-    np.testing.assert_allclose(outer.b - outer.A @ ball.centre, 1.05, rtol=1e-9)
+    np.testing.assert_allclose(outer.b - outer.A @ ball.center, 1.05, rtol=1e-9)
     # points at distance exactly 0.25 from the ball are inside
-    assert outer.contains(ball.centre + 1.05 * sphere_directions(n, 400), tol=1e-9).all()
+    assert outer.contains(ball.center + 1.05 * sphere_directions(n, 400), tol=1e-9).all()
 
 
 def test_ball_errors() -> None:
-    big = Ball(centre=np.zeros(4), radius=1.0)
+    big = Ball(center=np.zeros(4), radius=1.0)
     for call in (lambda: big.inscribed(8), lambda: contract(big, 0.1), lambda: expand(big, 0.1)):
         with pytest.raises(DimensionError, match="2-D and 3-D only"):
             call()
     with pytest.raises(GeometryError, match="sides=2"):
-        Ball(centre=[0, 0], radius=1).inscribed(2)
+        Ball(center=[0, 0], radius=1).inscribed(2)
     with pytest.raises(EmptyRegionError, match="radius -1"):
-        Ball(centre=[0, 0], radius=-1)
+        Ball(center=[0, 0], radius=-1)
     with pytest.raises(DimensionError, match="n >= 2"):
-        Ball(centre=[0.0], radius=1)
+        Ball(center=[0.0], radius=1)
     with pytest.raises(GeometryError, match="non-finite"):
-        Ball(centre=[0.0, np.nan], radius=1)
+        Ball(center=[0.0, np.nan], radius=1)
     with pytest.raises(GeometryError, match="give a Polytope or a Ball"):
         chebyshev_radius("disc")
 
@@ -433,3 +433,14 @@ def test_the_distance_helper_agrees_with_a_numerical_projection(n: int) -> None:
             options={"ftol": 1e-14},
         )
         assert dist == pytest.approx(math.sqrt(res.fun), abs=1e-5)
+
+
+def test_ball_takes_center_or_its_alias_centre_once():
+    from abstraction.exceptions import GeometryError
+
+    a, b = Ball(center=[1.0, 2.0], radius=1.0), Ball(centre=[1.0, 2.0], radius=1.0)
+    assert a.center.tolist() == b.center.tolist() == b.centre.tolist() == [1.0, 2.0]
+    with pytest.raises(GeometryError, match="center once"):
+        Ball(center=[0.0, 0.0], centre=[0.0, 0.0], radius=1.0)
+    with pytest.raises(GeometryError, match="center once"):
+        Ball(radius=1.0)

@@ -36,7 +36,7 @@ from abstraction.partition.simplicial import Partition
 
 def scene_2d() -> tuple[Polytope, dict[str, Polytope]]:
     workspace = contract(box([[0, 10], [0, 10]]), 0.1)
-    disc = Ball(centre=[7.0, 7.0], radius=1.5)
+    disc = Ball(center=[7.0, 7.0], radius=1.5)
     hull = Polytope.from_vertices([[2, 5], [4.5, 4], [5, 7], [2.5, 8]])
     regions = {
         "a_in": contract(box([[1, 3], [1, 3]]), 0.1),
@@ -58,7 +58,7 @@ def scene_3d() -> tuple[Polytope, dict[str, Polytope]]:
     regions = {
         "box_in": box([[0.4, 1.3], [1.7, 2.6], [0.2, 1.1]]),
         "hull_in": contract(hull, 0.05),
-        "ball_in": contract(Ball(centre=[2.1, 2.1, 0.9], radius=0.6), 0.05, sides=6),
+        "ball_in": contract(Ball(center=[2.1, 2.1, 0.9], radius=0.6), 0.05, sides=6),
         "box_near": expand(box([[1.9, 2.6], [0.3, 0.9], [1.8, 2.7]]), 0.05, sides=4),
     }
     return workspace, regions
@@ -419,7 +419,7 @@ def test_cell_limit_names_the_parameters() -> None:
     with pytest.raises(PartitionLimitError, match=f"region 'r' gave .* max_cells={grid_only}"):
         build_partition(
             box([[0, 4], [0, 4]]),
-            {"r": expand(Ball(centre=[2, 2], radius=1), 0.1)},
+            {"r": expand(Ball(center=[2, 2], radius=1), 0.1)},
             max_cell_size=0.5,
             max_cells=grid_only,
         )
@@ -431,14 +431,14 @@ def test_cell_limit_names_the_parameters() -> None:
         (box([[0, 1], [0, 1]]), {"r": box([[0, 1]] * 3)}, {}, DimensionError, "'r' is 3-D"),
         (
             box([[0, 1], [0, 1]]),
-            {"r": Ball(centre=[0.5, 0.5], radius=0.2)},
+            {"r": Ball(center=[0.5, 0.5], radius=0.2)},
             {},
             GeometryError,
             "is a Ball",
         ),
         (box([[0, 1], [0, 1]]), [box([[0, 1], [0, 1]])], {}, GeometryError, "mapping"),
         (box([[0, 1], [0, 1]]), {3: box([[0, 1], [0, 1]])}, {}, GeometryError, "not a string"),
-        (Ball(centre=[0, 0], radius=1), {}, {}, GeometryError, "workspace is a Ball"),
+        (Ball(center=[0, 0], radius=1), {}, {}, GeometryError, "workspace is a Ball"),
         (box([[0, 1], [0, 1]]), {}, {"max_cell_size": 0.0}, GeometryError, "max_cell_size=0"),
         (box([[0, 1], [0, 1]]), {}, {"max_cell_size": np.nan}, GeometryError, "max_cell_size"),
         (box([[0, 1], [0, 1]]), {}, {"max_cell_size": "x"}, GeometryError, "not a number"),

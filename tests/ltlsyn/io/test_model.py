@@ -200,3 +200,14 @@ def test_base_text_loads(tmp_path):
     p.write_text("\n".join(lines))
     m = load_model(p)
     assert m == model_from_dict(tomllib.loads(p.read_text()), file=str(p))
+
+
+def test_a_ball_center_may_be_spelled_centre():
+    data = copy.deepcopy(BASE)
+    data["regions"]["wall"]["ball"] = {"centre": [2, 1], "radius": 0.5}
+    british = problem_from_model(model_from_dict(data))
+    american = problem_from_model(model_from_dict(copy.deepcopy(BASE)))
+    assert british.regions["wall"].center.tolist() == american.regions["wall"].center.tolist()
+    data["regions"]["wall"]["ball"]["center"] = [2, 1]
+    with pytest.raises(ModelError, match=r"regions\.wall\.ball\.centre.*once"):
+        model_from_dict(data)
