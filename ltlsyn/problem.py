@@ -104,6 +104,9 @@ class Problem:
         As in a model file (:mod:`ltlsyn.io.model`).
     source : str, optional
         The model file, for messages and reports.
+    state_names : tuple of str, optional
+        Display names of the state's components (``[dynamics] state_names``), used
+        on the figures' axes; default ``x1, x2, …``.
     enclosure : Enclosure, optional
         Proven interval bounds of the dynamics and the given feedback over boxes
         (:class:`~ltlsyn.io.enclosure.ExpressionEnclosure` for a model given by
@@ -137,6 +140,7 @@ class Problem:
     limits: LimitsSpec = field(default_factory=LimitsSpec)
     source: str | None = None
     enclosure: Enclosure | None = None
+    state_names: tuple[str, ...] | None = None
     robust: RobustFormula = field(init=False)
 
     def __repr__(self) -> str:
@@ -167,6 +171,14 @@ class Problem:
             )
         x0.flags.writeable = False
         object.__setattr__(self, "x0", x0)
+        if self.state_names is not None:
+            names = tuple(str(name) for name in self.state_names)
+            if len(names) != self.dyn.n or len(set(names)) != len(names):
+                raise self.error(
+                    "dynamics.state_names",
+                    f"give {self.dyn.n} distinct names, one per state component, not {names}",
+                )
+            object.__setattr__(self, "state_names", names)
         if not (isinstance(self.eps, int | float) and np.isfinite(self.eps) and self.eps > 0):
             raise self.error("spec.epsilon", f"epsilon = {self.eps!r} must be a number > 0")
         unknown = sorted(self.formula.atoms - set(self.regions))
@@ -192,6 +204,13 @@ class Problem:
                 '[planner] laws = "route"); with a given feedback or per-cell laws use '
                 "'delta', 'state_difference', 'kappa' or 'periodic'",
             )
+
+    @property
+    def axis_names(self) -> tuple[str, ...]:
+        """The state components' display names: ``state_names``, or ``x1, x2, …``."""
+        if self.state_names is not None:
+            return self.state_names
+        return tuple(f"x{i + 1}" for i in range(self.dyn.n))
 
     def error(self, key: str, message: str) -> ModelError:
         """A :class:`ModelError` about ``key`` of this problem's model."""

@@ -197,6 +197,7 @@ def problem_from_model(model: Model) -> Problem:
         limits=model.limits,
         source=file,
         enclosure=enclosure,
+        state_names=model.dynamics.state_names,
     )
     problem.check_geometry()
     return problem

@@ -14,6 +14,7 @@ performs the checks that need geometry, such as ε against a region's radius).
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import tomllib
 from collections.abc import Mapping
@@ -84,6 +85,7 @@ class DynamicsSpec:
     f: tuple[tuple[Expr, ...], ...] | None = None
     feedback: tuple[Expr, ...] | None = None
     text: Mapping[str, Any] = field(default_factory=dict)
+    state_names: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -186,7 +188,25 @@ def _exprs(value: Any, where: S.Where, n: int, length: int | None) -> tuple[Expr
 
 
 def _dynamics(value: Any, where: S.Where, n_work: int) -> DynamicsSpec:
-    data = S.table(value, where)
+    data = dict(S.table(value, where))
+    names = data.pop("state_names", None)
+    spec = _dynamics_of_kind(data, where, n_work)
+    if names is None:
+        return spec
+    return dataclasses.replace(spec, state_names=_state_names(names, where / "state_names", spec.n))
+
+
+def _state_names(value: Any, where: S.Where, n: int) -> tuple[str, ...]:
+    """Display names of the state's components (figures, messages): n distinct strings."""
+    if not isinstance(value, list) or len(value) != n:
+        raise where.error(f"expected a list of {n} names, one per state component")
+    names = tuple(S.string(v, where / i).strip() for i, v in enumerate(value))
+    if any(not name for name in names) or len(set(names)) != n:
+        raise where.error(f"the names {list(names)} must be non-empty and distinct")
+    return names
+
+
+def _dynamics_of_kind(data: dict[str, Any], where: S.Where, n_work: int) -> DynamicsSpec:
     kind = (
         DynamicsKind(S.choice(data.get("kind"), where / "kind", DYNAMICS_KINDS))
         if "kind" in data

@@ -18,6 +18,7 @@ is kept out of the algorithms: these functions only read a problem and a run.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -241,13 +242,20 @@ def plot_workspace(
     ax.set_xlim(lo[0] - 0.02 * (hi[0] - lo[0]), hi[0] + 0.02 * (hi[0] - lo[0]))
     ax.set_ylim(lo[1] - 0.02 * (hi[1] - lo[1]), hi[1] + 0.02 * (hi[1] - lo[1]))
     ax.set_aspect("equal")
-    ax.set_xlabel("$x_1$")
-    ax.set_ylabel("$x_2$")
+    first, second = (_axis_label(name) for name in problem.axis_names[:2])
+    ax.set_xlabel(first)
+    ax.set_ylabel(second)
     title = f"{problem.name}: {problem.formula.text}"
     if problem.workspace.n > 2:
-        title += "  (projection on $x_1, x_2$)"
+        title += f"  (projection on {first}, {second})"
     ax.set_title(title, fontsize=10)
     return fig
+
+
+def _axis_label(name: str) -> str:
+    """``x1`` as ``$x_1$``; a name the model gives, as it is."""
+    match = re.fullmatch(r"x(\d+)", name)
+    return f"$x_{{{match[1]}}}$" if match else name
 
 
 def plot_events(run: Run, *, ax: Any = None) -> Figure:
@@ -275,8 +283,8 @@ def plot_events(run: Run, *, ax: Any = None) -> Figure:
     ax.set_xlabel("time $t$")
     ax.set_ylabel("inter-event time")
     ax.set_title(f"triggering instants: {run.n_events} events ({run.trigger})", fontsize=10)
-    if gaps.size:
-        ax.legend(fontsize=8)
+    if gaps.size:  # outside the axes: no search for the best place, nothing covered
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     return fig
 
 
@@ -294,21 +302,22 @@ def plot_errors(problem: Problem, run: Run, *, ax: Any = None) -> Figure:
     ax.plot(t, np.asarray(run.tube_errors), color="black", lw=0.8, label=r"$\|e\|$")
     ax.axhline(problem.eps, color=_TUBE, ls="--", lw=1.0, label=f"ε = {problem.eps:g}")
     ax.axhline(-problem.eps, color=_TUBE, ls="--", lw=1.0)
-    for te in np.asarray(run.event_times):
-        ax.axvline(te, color="grey", lw=0.4, alpha=0.5)
+    events = np.asarray(run.event_times)
+    if events.size:  # one collection, the full height of the axes
+        ax.vlines(events, 0, 1, transform=ax.get_xaxis_transform(), color="grey", lw=0.4, alpha=0.5)
     ax.set_xlabel("time $t$")
     ax.set_ylabel(f"error ({coords.name})")
     ax.set_title(
         f"tube error {run.tube_error:.4g} ≤ ε = {problem.eps:g}; grey: events", fontsize=10
     )
-    ax.legend(fontsize=8, ncol=4)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0.0)
     return fig
 
 
 def _png(fig: Figure) -> Any:
     def write(path: Any) -> None:
         FigureCanvasAgg(fig)
-        fig.savefig(path, format="png", dpi=130)
+        fig.savefig(path, format="png", dpi=130, bbox_inches="tight", pad_inches=0.05)
 
     return write
 

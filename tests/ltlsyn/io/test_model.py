@@ -211,3 +211,21 @@ def test_a_ball_center_may_be_spelled_centre():
     data["regions"]["wall"]["ball"]["center"] = [2, 1]
     with pytest.raises(ModelError, match=r"regions\.wall\.ball\.centre.*once"):
         model_from_dict(data)
+
+
+@pytest.mark.parametrize(
+    ("names", "fragment"),
+    [
+        (["p"], "a list of 2 names"),
+        (["p", "p"], "distinct"),
+        (["p", " "], "non-empty"),
+        ("pv", "a list of 2 names"),
+        (["p", 3], "expected a string"),
+    ],
+)
+def test_state_names_are_checked(names, fragment):
+    data = copy.deepcopy(BASE)
+    data["dynamics"]["state_names"] = names
+    with pytest.raises(ModelError, match=r"dynamics\.state_names") as info:
+        model_from_dict(data)
+    assert fragment in str(info.value)

@@ -1,3 +1,5 @@
+from ltlsyn.io.model import model_from_dict
+
 """Figures: what is drawn, checked on the rendered pixels."""
 
 
@@ -75,3 +77,21 @@ def test_the_plots_draw_into_given_axes_with_the_partition_layer():
     (filled,) = [c for c in left.collections if isinstance(c, PolyCollection)]
     assert len(filled.get_paths()) == len(cells)
     assert len(fig.axes) == 2
+
+
+def test_the_axes_carry_the_models_state_names():
+    import copy
+
+    from ltlsyn.io.convert import problem_from_model
+    from ltlsyn.io.plots import plot_workspace
+    from tests.ltlsyn.io.test_model import BASE
+
+    data = copy.deepcopy(BASE)
+    data["dynamics"]["state_names"] = ["position", "velocity"]
+    named = problem_from_model(model_from_dict(data))
+    plain = problem_from_model(model_from_dict(BASE))
+    ax = plot_workspace(named).axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("position", "velocity")
+    ax = plot_workspace(plain).axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("$x_{1}$", "$x_{2}$")
+    assert plain.axis_names == ("x1", "x2") and named.state_names == ("position", "velocity")
