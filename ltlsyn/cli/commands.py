@@ -180,7 +180,7 @@ def run_solve(args: argparse.Namespace) -> int:
             current["stage"] = "output"
             late = limit is not None and time.perf_counter() - started > limit
             show.start("figures and files")
-            write_outputs(
+            written = write_outputs(
                 solution,
                 out,
                 figures=not args.no_figures and not late,
@@ -193,6 +193,8 @@ def run_solve(args: argparse.Namespace) -> int:
         write_error_report(out, args.model, current["stage"], exc, problem=problem)
         raise
     _print_summary(solution, say)
+    if "reachability.png" in written:
+        say("  figure          reachability.png: the cells the search reached, where it accepts")
     report = out.path / "report.json"
     for stage, why in _skipped(report).items():
         say(f"  skipped         {stage}: {why}")
@@ -227,6 +229,8 @@ def _print_summary(solution: Solution, say: Callable[[str], None]) -> None:
     if solution.status is Status.UNREALIZABLE:
         reason = data.get("unrealizable") or {}
         say(f"  UNREALIZABLE    {reason.get('reason', '')}")
+        if reason.get("message"):
+            say(f"  why             {reason['message']}")
         if reason.get("hint"):
             say(f"  hint            {reason['hint']}")
         return

@@ -40,7 +40,9 @@ __all__ = [
     "plot_workspace",
     "plot_events",
     "plot_errors",
+    "plot_reachability",
     "save_figures",
+    "save_reachability",
     "tube_patches",
     "projected_outline",
     "FIGURES",
@@ -103,7 +105,7 @@ def _figure_and_axes(ax: Any, size: tuple[float, float]) -> tuple[Any, Any]:
     return fig, fig.add_subplot()
 
 
-def _draw_partition(ax: Any, partition: Any, cells: Any) -> None:
+def _draw_partition(ax: Any, partition: Any, cells: Any, colour: str = "#ffe08a") -> None:
     """The partition's cell edges (light), and ``cells`` filled (a 2-D partition only)."""
     from matplotlib.collections import LineCollection, PolyCollection
 
@@ -115,7 +117,7 @@ def _draw_partition(ax: Any, partition: Any, cells: Any) -> None:
     chosen = np.asarray(list(cells), dtype=np.int64)
     if chosen.size:
         ax.add_collection(
-            PolyCollection(corners[chosen], facecolors="#ffe08a", edgecolors="none", zorder=0)
+            PolyCollection(corners[chosen], facecolors=colour, edgecolors="none", zorder=0)
         )
 
 
@@ -252,6 +254,42 @@ def plot_workspace(
     return fig
 
 
+def plot_reachability(problem: Problem, partition: Any, planning: Any, *, ax: Any = None) -> Figure:
+    """Why there is no plan: the partition, the cells the search reaches, where it accepts.
+
+    The cells of the product states reachable from the initial cell, and among them
+    those where the automaton could accept.  Drawn for an unrealizable solve
+    (``reachability.png``).  In 3-D the reached cells' centres are drawn, projected
+    on the first two coordinates.
+
+    Examples
+    --------
+    >>> import ltlsyn
+    >>> problem = ltlsyn.load_problem("models/reach_avoid_affine.toml")
+    >>> a = ltlsyn.abstract(problem)
+    >>> planning = ltlsyn.plan_problem(problem, a.fts, ltlsyn.robust_automaton(problem))
+    >>> len(plot_reachability(problem, a.partition, planning).axes)
+    1
+    """
+    reach, accepting = planning.reachable_cells()
+    fig = plot_workspace(problem, ax=ax, partition=partition, cells=reach)
+    ax = fig.axes[0] if ax is None else ax
+    centres = partition.points[partition.simplices].mean(axis=1)[:, :2]
+    if partition.n == 2:
+        _draw_partition(ax, partition, accepting, colour="#f28e2b")
+    else:
+        ax.plot(*centres[list(reach)].T, ".", ms=2, color="#e0b000")
+        ax.plot(*centres[list(accepting)].T, ".", ms=3, color="#f28e2b")
+    ax.plot(*centres[planning.cell0], "k^", ms=7)
+    ax.plot([], [], "s", color="#ffe08a", label=f"reached cells ({len(reach)})")
+    ax.plot([], [], "s", color="#f28e2b", label=f"where it could accept ({len(accepting)})")
+    ax.plot([], [], "k^", label="initial cell")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
+    why = planning.unrealizable.reason.value if planning.unrealizable is not None else "planned"
+    ax.set_title(f"{problem.name}: no plan ({why})", fontsize=10)
+    return fig
+
+
 def _axis_label(name: str) -> str:
     """``x1`` as ``$x_1$``; a name the model gives, as it is."""
     match = re.fullmatch(r"x(\d+)", name)
@@ -332,3 +370,9 @@ def save_figures(problem: Problem, run: Run, out: OutputDir) -> list[str]:
     for name, fig in figures.items():
         out.write_with(name, _png(fig))
     return list(figures)
+
+
+def save_reachability(problem: Problem, partition: Any, planning: Any, out: OutputDir) -> list[str]:
+    """Write ``reachability.png`` (:func:`plot_reachability`) into ``out``."""
+    out.write_with("reachability.png", _png(plot_reachability(problem, partition, planning)))
+    return ["reachability.png"]

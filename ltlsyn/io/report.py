@@ -20,8 +20,10 @@ trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time (event: sampl
 
 from __future__ import annotations
 
+import functools
 import io
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -33,6 +35,7 @@ from ltlsyn.io.controller_file import controller_json, why_no_bundle
 from ltlsyn.io.export import planning_files
 from ltlsyn.io.output import OutputDir
 from ltlsyn.pipeline import Solution
+from ltlsyn.status import Status
 from ltlsyn.verification import TrajectoryVerdict, Verification
 
 __all__ = [
@@ -299,7 +302,7 @@ def write_outputs(
     import time
 
     from ltlsyn.exceptions import ResourceLimitError
-    from ltlsyn.io.plots import save_figures
+    from ltlsyn.io.plots import save_figures, save_reachability
 
     written = []
     written.append(out.write_text("buchi.hoa", solution.aut.hoa).name)
@@ -315,19 +318,24 @@ def write_outputs(
         written.append(out.write_text("controller.json", bundle).name)
     skipped: dict[str, str] = {}
     seconds = None
+    draw: Callable[[], list[str]] | None = None
     if solution.run is not None:
         written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)
-        if figures:
-            start = time.perf_counter()
-            try:
-                written.extend(save_figures(solution.problem, solution.run, out))
-            except ResourceLimitError as exc:
-                skipped["figures"] = str(exc)
-            except Exception as exc:  # an optional stage: it never loses the run
-                skipped["figures"] = f"drawing failed: {type(exc).__name__}: {exc}"
-            seconds = time.perf_counter() - start
-        elif figures_skipped:
-            skipped["figures"] = figures_skipped
+        draw = functools.partial(save_figures, solution.problem, solution.run, out)
+    elif solution.status is Status.UNREALIZABLE and solution.abstraction is not None:
+        part, planning = solution.abstraction.partition, solution.planning
+        draw = functools.partial(save_reachability, solution.problem, part, planning, out)
+    if draw is not None and figures:
+        start = time.perf_counter()
+        try:
+            written.extend(draw())
+        except ResourceLimitError as exc:
+            skipped["figures"] = str(exc)
+        except Exception as exc:  # an optional stage: it never loses the run
+            skipped["figures"] = f"drawing failed: {type(exc).__name__}: {exc}"
+        seconds = time.perf_counter() - start
+    elif draw is not None and figures_skipped:
+        skipped["figures"] = figures_skipped
     data = build_report(solution)
     data["skipped"].update(skipped)
     if seconds is not None:

@@ -53,6 +53,36 @@ class Planning:
         found = repr(self.plan) if self.plan is not None else f"unrealizable: {self.unrealizable}"
         return f"Planning(mode={self.mode!r}, {self.product!r}, {found})"
 
+    def reachable_cells(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """The cells the product search reaches from its initial states, and where it accepts.
+
+        The cells of the reachable product states, and of the reachable accepting
+        ones: where a plan could go, and where it could accept.
+
+        Examples
+        --------
+        >>> import ltlsyn
+        >>> problem = ltlsyn.load_problem("models/reach_avoid_affine.toml")
+        >>> fts = ltlsyn.abstract(problem).fts
+        >>> planning = ltlsyn.plan_problem(problem, fts, ltlsyn.robust_automaton(problem))
+        >>> reach, accepting = planning.reachable_cells()
+        >>> set(planning.plan_cells()) <= set(reach), set(accepting) <= set(reach)
+        (True, True)
+        """
+        import numpy as np
+        from scipy.sparse.csgraph import breadth_first_order
+
+        prod = self.product
+        seen = np.zeros(prod.n_states, dtype=bool)
+        graph = prod.graph()
+        for root in prod.initial.tolist():
+            if not seen[root]:
+                seen[breadth_first_order(graph, root, return_predecessors=False)] = True
+        cells = prod.cells
+        reach = tuple(int(c) for c in np.unique(cells[seen]))
+        accepting = tuple(int(c) for c in np.unique(cells[seen & prod.accepting]))
+        return reach, accepting
+
     def plan_cells(self) -> tuple[int, ...]:
         """The cells the plan visits (empty without a plan)."""
         if self.plan is None:

@@ -9,6 +9,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import ltlsyn.execution.simulation as simulation
@@ -184,3 +185,41 @@ def test_report_times_the_figures_apart_from_the_solve(tmp_path):
     stages = sum(v for k, v in timings.items() if k not in ("total", "figures"))
     assert timings["figures"] > 0.0 and stages <= timings["total"]
     assert (out / "workspace.png").exists() and report(out)["skipped"] == {}
+
+
+def walled_patrol(tmp_path: Path) -> Path:
+    """patrol_rooms with its first wall closed: station b cannot be reached."""
+    text = (MODELS / "patrol_rooms.toml").read_text()
+    text = text.replace("box = [[2.9, 3.1], [1.5, 6]]", "box = [[2.9, 3.1], [0, 6]]")
+    path = tmp_path / "walled.toml"
+    path.write_text(text)
+    return path
+
+
+def test_an_unrealizable_solve_explains_itself_and_draws_where_the_search_went(tmp_path, capsys):
+    import networkx as nx
+
+    import ltlsyn
+    from ltlsyn.io.graphs import product_to_networkx
+
+    model = walled_patrol(tmp_path)
+    out = tmp_path / "out"
+    assert main(["solve", str(model), "--out", str(out)]) == 3
+    text = capsys.readouterr().out
+    data = report(out)
+    why = data["unrealizable"]
+    assert why["reason"] == "no_reachable_accepting_state"
+    assert f"  why             {why['message']}" in text and "reachability.png" in text
+    assert (out / "reachability.png").stat().st_size > 0 and data["skipped"] == {}
+    # the figure's cells, against a search of the product's networkx graph
+    problem = ltlsyn.load_problem(model)
+    fts = ltlsyn.abstract(problem).fts
+    planning = ltlsyn.plan_problem(problem, fts, ltlsyn.robust_automaton(problem))
+    graph = product_to_networkx(planning.product)
+    starts = [n for n, d in graph.nodes(data=True) if d["initial"]]
+    seen = set(starts).union(*(nx.descendants(graph, s) for s in starts))
+    reach, accepting = planning.reachable_cells()
+    assert set(reach) == {c for c, _ in seen} and accepting == ()
+    # the wall splits the floor: nothing right of it is reached
+    centres = np.asarray(fts.centres)
+    assert centres[list(reach), 0].max() < 3.0 < centres[:, 0].max()
