@@ -80,6 +80,37 @@ class FTS:
         loops = int((self.sources == self.targets).sum())
         return f"FTS({self.n_cells} cells, {self.n_transitions} transitions, {loops} self-loops)"
 
+    def to_networkx(self) -> Any:
+        """The FTS as a ``networkx.MultiDiGraph`` of cells and certified transitions.
+
+        Nodes are cells (``labels``: the robust atoms, sorted; ``center`` with cell
+        centres), edges transitions (key: the transition id; ``self_loop``;
+        ``time_bound`` when known).
+
+        Examples
+        --------
+        >>> g = FTS.from_edges([{"a"}, set()], [(0, 1), (1, 1)]).to_networkx()
+        >>> sorted(g.edges(keys=True)), g.nodes[0]["labels"]
+        ([(0, 1, 0), (1, 1, 1)], ['a'])
+        """
+        import networkx as nx  # type: ignore[import-untyped]
+
+        g = nx.MultiDiGraph(name="fts")
+        centres = self.centres
+        for c in range(self.n_cells):
+            attrs: dict[str, object] = {"labels": sorted(self.labels[c])}
+            if centres is not None:
+                attrs["center"] = tuple(float(v) for v in centres[c])
+            g.add_node(c, **attrs)
+        bounds = self.time_bounds
+        pairs = zip(self.sources.tolist(), self.targets.tolist(), strict=True)
+        for k, (s, t) in enumerate(pairs):
+            edge: dict[str, object] = {"self_loop": s == t}
+            if bounds is not None:
+                edge["time_bound"] = float(bounds[k])
+            g.add_edge(s, t, key=k, **edge)
+        return g
+
     def __post_init__(self) -> None:
         labels = tuple(frozenset(lab) for lab in self.labels)
         for c, lab in enumerate(labels):

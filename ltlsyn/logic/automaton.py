@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -163,6 +164,32 @@ class BuchiAutomaton:
             f"BuchiAutomaton({self.formula!r}: {self.n_states} states, {self.n_edges} edges, "
             f"{acc} accepting)"
         )
+
+    def to_networkx(self) -> Any:
+        """The automaton as a ``networkx.MultiDiGraph`` of states and guarded edges.
+
+        Nodes are states (``initial``, ``accepting``), edges automaton edges (key:
+        the edge id; ``guard``: its text; ``cubes``: the guard as a disjunction of
+        ``[positive atoms, negated atoms]``).
+
+        Examples
+        --------
+        >>> aut = BuchiAutomaton(atoms=("a",), n_states=1, initial=0, accepting=frozenset({0}),
+        ...     sources=[0], targets=[0], guards=(Guard(cubes=(Cube(pos=frozenset({"a"})),)),))
+        >>> g = aut.to_networkx()
+        >>> g.nodes[0], g.edges[0, 0, 0]["cubes"]
+        ({'initial': True, 'accepting': True}, [[['a'], []]])
+        """
+        import networkx as nx  # type: ignore[import-untyped]
+
+        g = nx.MultiDiGraph(name="automaton", atoms=list(self.atoms), formula=self.formula)
+        for q in range(self.n_states):
+            g.add_node(q, initial=q == self.initial, accepting=q in self.accepting)
+        pairs = zip(self.sources.tolist(), self.targets.tolist(), strict=True)
+        for k, (s, t) in enumerate(pairs):
+            cubes = [[sorted(c.pos), sorted(c.neg)] for c in self.guards[k].cubes]
+            g.add_edge(s, t, key=k, guard=str(self.guards[k]), cubes=cubes)
+        return g
 
     def _repr_html_(self) -> str:
         """Jupyter: the states and guarded edges as a table.

@@ -154,6 +154,28 @@ class Plan:
             f"cycle steps, cost {self.cost:.4g}, mode={self.mode!r})"
         )
 
+    def to_networkx(self) -> Any:
+        """The plan's lasso as a ``networkx.MultiDiGraph``: its prefix leads into its cycle.
+
+        Nodes are ``(cell, aut_state)`` with ``part`` (``"prefix"`` or ``"cycle"``)
+        and ``start``; edges the plan's steps (key ``(part, i)``; ``step``,
+        ``transition``, ``cost``).
+        """
+        import networkx as nx  # type: ignore[import-untyped]
+
+        g = nx.MultiDiGraph(name="plan", formula=self.formula, mode=self.mode)
+        g.add_node((self.start_cell, self.start_aut_state), part="prefix", start=True)
+        for part, steps in (("prefix", self.prefix), ("cycle", self.cycle)):
+            for i, s in enumerate(steps):
+                src, dst = (s.cell, s.aut_state), (s.next_cell, s.next_aut_state)
+                for node in (src, dst):
+                    if node not in g:
+                        g.add_node(node, part=part, start=False)
+                if part == "cycle":
+                    g.nodes[src]["part"] = "cycle"
+                g.add_edge(src, dst, key=(part, i), step=i, transition=s.transition, cost=s.cost)
+        return g
+
     def __post_init__(self) -> None:
         _index(self.start_cell, "Plan.start_cell")
         _index(self.start_aut_state, "Plan.start_aut_state")

@@ -108,6 +108,32 @@ class Product:
             f"x automaton {self.aut.n_states} states)"
         )
 
+    def to_networkx(self) -> Any:
+        """The product as a ``networkx.MultiDiGraph`` with ``(cell, aut_state)`` nodes.
+
+        Nodes carry ``index`` (the state's id), ``initial`` and ``accepting``; edges
+        (key: the product edge id) ``transition`` (the FTS transition) and
+        ``aut_edge`` (the automaton edge).
+        """
+        import networkx as nx  # type: ignore[import-untyped]
+
+        g = nx.MultiDiGraph(name="product")
+        cells, states = self.cells.tolist(), self.aut_states.tolist()
+        accepting = self.accepting.tolist()
+        initial = set(self.initial.tolist())
+        for s, (c, q) in enumerate(zip(cells, states, strict=True)):
+            g.add_node((c, q), index=s, initial=s in initial, accepting=bool(accepting[s]))
+        sources = self.sources.tolist()
+        for k, (s, t) in enumerate(zip(sources, self.targets.tolist(), strict=True)):
+            g.add_edge(
+                (cells[s], states[s]),
+                (cells[t], states[t]),
+                key=k,
+                transition=int(self.transitions[k]),
+                aut_edge=int(self.aut_edges[k]),
+            )
+        return g
+
     def __post_init__(self) -> None:
         arrays = (
             "cells",

@@ -71,3 +71,26 @@ def test_the_plan_graph_is_a_lasso_through_an_accepting_state(solved):
     assert on_cycle == {(s.cell, s.aut_state) for s in plan.cycle}
     assert any(q in aut.accepting for _, q in on_cycle)
     assert nx.has_path(g, start, next(iter(on_cycle)))
+
+
+def test_a_solutions_objects_convert_themselves():
+    """``to_networkx()`` on the FTS, automaton, product and plan of ``ltlsyn.solve``."""
+    import ltlsyn
+
+    sol = ltlsyn.solve(ltlsyn.load_problem("models/reach_avoid_affine.toml"), baseline=False)
+    fts, aut = sol.abstraction.fts, sol.aut
+    product, plan = sol.planning.product, sol.planning.plan
+    graphs = {
+        "fts": (fts.to_networkx(), fts_to_networkx(fts)),
+        "automaton": (aut.to_networkx(), automaton_to_networkx(aut)),
+        "product": (product.to_networkx(), product_to_networkx(product)),
+        "plan": (plan.to_networkx(), plan_to_networkx(plan)),
+    }
+    for name, (method, function) in graphs.items():
+        assert method.graph["name"] == name
+        assert nx.utils.graphs_equal(method, function)
+    g = graphs["fts"][0]
+    assert all(g.nodes[c]["center"] == tuple(fts.centres[c]) for c in range(fts.n_cells))
+    # the plan's steps are FTS transitions: each plan edge lies on the FTS graph
+    for u, v, data in graphs["plan"][0].edges(data=True):
+        assert g.has_edge(u[0], v[0], key=data["transition"])
