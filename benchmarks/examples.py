@@ -28,10 +28,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from ltlsyn.execution.apriori import a_priori_events
+from ltlsyn.figures import plot_errors, plot_events, plot_workspace
 from ltlsyn.io.convert import problem_from_model
 from ltlsyn.io.model import load_model
 from ltlsyn.io.output import OutputDir
-from ltlsyn.io.plots import plot_errors, plot_events, plot_workspace
 from ltlsyn.pipeline import solve
 
 ROOT = Path(__file__).resolve().parent.parent

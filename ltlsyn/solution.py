@@ -122,7 +122,12 @@ class Solution:
     skipped: dict[str, str] = field(default_factory=dict)
 
     def _repr_html_(self) -> str:
-        """Jupyter: a summary table (``ltlsyn.io.plots.plot_workspace`` draws the figure)."""
+        """Jupyter: a summary table and the workspace figure.
+
+        The figure is :func:`ltlsyn.figures.plot_workspace` of the run (with the
+        partition and the plan's cells for a 2-D abstraction), or
+        :func:`~ltlsyn.figures.plot_reachability` when there is no plan; inline PNG.
+        """
         import html
 
         rows = [
@@ -145,7 +150,26 @@ class Solution:
             rows.append(("seconds", f"{self.timings['total']:.3g}"))
         cell = "<tr><th style='text-align:left'>{}</th><td>{}</td></tr>"
         body = "".join(cell.format(html.escape(k), html.escape(str(v))) for k, v in rows)
-        return f"<table>{body}</table>"
+        return f"<table>{body}</table>{self._figure_html()}"
+
+    def _figure_html(self) -> str:
+        """The workspace figure as an inline PNG ``<img>`` (empty if it cannot be drawn)."""
+        import base64
+        import html
+        import io
+
+        from ltlsyn.figures import plot_reachability, plot_workspace
+
+        part = self.abstraction.partition if self.abstraction is not None else None
+        if self.planning is not None and self.planning.plan is None and part is not None:
+            fig = plot_reachability(self.problem, part, self.planning)
+        else:
+            cells = self.planning.plan_cells() if self.planning is not None else ()
+            fig = plot_workspace(self.problem, self.run, partition=part, cells=cells)
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=80, bbox_inches="tight")
+        data = base64.b64encode(buffer.getvalue()).decode("ascii")
+        return f"<img alt='{html.escape(self.problem.name)}' src='data:image/png;base64,{data}'/>"
 
     def __repr__(self) -> str:
         run = f", {self.run!r}" if self.run is not None else ""

@@ -71,9 +71,11 @@ ALLOWED = {
         "ltlsyn.problem",
         "ltlsyn.execution",
     ),
+    "ltlsyn.figures": ("abstraction", "ltlsyn.problem", "ltlsyn.execution"),  # matplotlib
     "ltlsyn.solution": (
         "abstraction",
         "ltlsyn.status",
+        "ltlsyn.figures",
         "ltlsyn.logic",
         "ltlsyn.problem",
         "ltlsyn.planning",
@@ -110,6 +112,7 @@ ALLOWED = {
         "ltlsyn.pipeline",
         "ltlsyn.runtime",
         "ltlsyn.expressions",
+        "ltlsyn.figures",
     ),
     "ltlsyn.cli": ("abstraction", "ltlsyn"),
     "ltlsyn.__main__": ("ltlsyn.cli",),

@@ -108,8 +108,8 @@ def add_simulate_command(subparsers: argparse._SubParsersAction) -> None:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``ltlsyn simulate``; exit 0 satisfied, 1 violated, 4 inconclusive (as ``solve``)."""
+    from ltlsyn.figures import save_figures
     from ltlsyn.io.output import OutputDir
-    from ltlsyn.io.plots import save_figures
     from ltlsyn.io.report import run_csv
     from ltlsyn.io.simulate import simulate_bundle
     from ltlsyn.status import Status

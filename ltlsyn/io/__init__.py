@@ -8,8 +8,8 @@
   :func:`build_report` (``report.json``), :func:`write_outputs` (every file of
   ``ltlsyn solve``);
 * exports — :func:`product_to_dot`, :func:`fts_plan_to_dot`, :func:`fts_to_hoa`;
-* figures — :mod:`ltlsyn.io.plots` (matplotlib is imported only there, and
-  only when a figure is drawn).
+* figures — drawn by :mod:`ltlsyn.figures` (matplotlib is imported only there,
+  and only when a figure is drawn), written here through :class:`OutputDir`.
 
 Examples
 --------

@@ -205,7 +205,7 @@ def _state_positions(prod: Product) -> np.ndarray | None:
     over the workspace, where it goes.
     """
     cells = cell_positions(prod.fts)
-    if cells is None:
+    if cells is None or prod.n_states == 0:
         return None
     angle = 2.0 * np.pi * prod.aut_states / max(prod.aut.n_states, 1)
     ring = 20.0 * np.stack([np.cos(angle), np.sin(angle)], axis=1)

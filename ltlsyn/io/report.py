@@ -14,7 +14,7 @@ product.dot     the reachable product with the lasso highlighted (size-capped)
 plan.json       the plan: prefix and cycle steps
 controller.json the controller and its certificate (route laws; docs/controller.md)
 trajectory.csv  ``t, xe1…xen, xr1…xrn, event`` per output time (event: samples sent)
-\\*.png          the figures of :mod:`ltlsyn.io.plots`
+\\*.png          the figures of :mod:`ltlsyn.figures`
 ============== ===========================================================
 """
 
@@ -302,7 +302,7 @@ def write_outputs(
     import time
 
     from ltlsyn.exceptions import ResourceLimitError
-    from ltlsyn.io.plots import save_figures, save_reachability
+    from ltlsyn.figures import save_figures, save_reachability
 
     written = []
     written.append(out.write_text("buchi.hoa", solution.aut.hoa).name)

@@ -41,6 +41,14 @@ def test_the_solution_and_the_plan_display_as_tables(sol):
     page = sol._repr_html_()
     assert "<table>" in page and html.escape(sol.problem.formula.text) in page
     assert sol.status.value in page and f"{sol.run.n_events} (" in page
+    # the workspace figure, inline: a PNG that decodes to an image of some size
+    import base64
+    import re
+
+    png = base64.b64decode(re.search(r"data:image/png;base64,([A-Za-z0-9+/=]+)'", page)[1])
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+    assert width > 300 and height > 200
     p = sol.planning.plan
     rows = sum(min(len(steps), 40) + (len(steps) > 40) for steps in (p.prefix, p.cycle))
     assert p._repr_html_().count("<tr>") == 1 + rows  # a header, at most 40 steps a part

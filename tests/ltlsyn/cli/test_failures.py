@@ -161,7 +161,7 @@ def test_the_time_limit_in_the_baseline_keeps_the_solution(tmp_path, monkeypatch
 
 
 def test_figures_that_fail_to_draw_lose_nothing_else(tmp_path, monkeypatch, capsys):
-    import ltlsyn.io.plots as plots
+    import ltlsyn.figures as plots
 
     def broken(*args, **kwargs):
         raise RuntimeError("no display")

@@ -9,7 +9,7 @@ def test_the_tube_of_a_loop_leaves_its_inside_unpainted():
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from ltlsyn.io.plots import tube_patches
+    from ltlsyn.figures import tube_patches
 
     t = np.linspace(0, 2 * np.pi, 400)
     loop = np.c_[np.cos(t), np.sin(t)]
@@ -35,7 +35,7 @@ def test_a_3d_workspace_projects_to_simple_polygons():
     from matplotlib.patches import Polygon
 
     import ltlsyn
-    from ltlsyn.io.plots import plot_workspace
+    from ltlsyn.figures import plot_workspace
 
     problem = ltlsyn.load_problem("models/single_integrator_3d.toml")
     fig = plot_workspace(problem)
@@ -63,7 +63,7 @@ def test_the_plots_draw_into_given_axes_with_the_partition_layer():
     from matplotlib.figure import Figure
 
     import ltlsyn
-    from ltlsyn.io.plots import plot_events, plot_workspace
+    from ltlsyn.figures import plot_events, plot_workspace
 
     sol = ltlsyn.solve(ltlsyn.load_problem("models/reach_avoid_affine.toml"), baseline=False)
     fig = Figure()
@@ -82,8 +82,8 @@ def test_the_plots_draw_into_given_axes_with_the_partition_layer():
 def test_the_axes_carry_the_models_state_names():
     import copy
 
+    from ltlsyn.figures import plot_workspace
     from ltlsyn.io.convert import problem_from_model
-    from ltlsyn.io.plots import plot_workspace
     from tests.ltlsyn.io.test_model import BASE
 
     data = copy.deepcopy(BASE)

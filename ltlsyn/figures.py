@@ -12,14 +12,17 @@ The paper's figures, for any model:
   the event-triggered trajectory over time, events marked (Figure 2).
 
 Each returns a :class:`matplotlib.figure.Figure`; :func:`save_figures` writes them
-as PNG files through an :class:`~ltlsyn.io.OutputDir` (atomically).  Plotting
-is kept out of the algorithms: these functions only read a problem and a run.
+as PNG files through anything with ``write_with(name, writer)`` (a
+:class:`FileSink`, e.g. :class:`ltlsyn.io.OutputDir`, which writes atomically).
+Plotting is kept out of the algorithms: these functions only read a problem and a
+run.  This module is the only one that imports matplotlib.
 """
 
 from __future__ import annotations
 
 import re
-from typing import Any
+from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
 import shapely
@@ -33,7 +36,6 @@ from shapely.geometry.polygon import orient
 from abstraction.geometry.regions import Ball
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.tube import coordinates_for
-from ltlsyn.io.output import OutputDir
 from ltlsyn.problem import Problem
 
 __all__ = [
@@ -46,7 +48,15 @@ __all__ = [
     "tube_patches",
     "projected_outline",
     "FIGURES",
+    "FileSink",
 ]
+
+
+class FileSink(Protocol):
+    """Where figures are written: ``write_with(name, writer)`` calls ``writer(path)``."""
+
+    def write_with(self, name: str, writer: Callable[[Any], None]) -> Any: ...  # noqa: D102
+
 
 #: The files :func:`save_figures` writes.
 FIGURES = ("workspace.png", "events.png", "errors.png")
@@ -360,7 +370,7 @@ def _png(fig: Figure) -> Any:
     return write
 
 
-def save_figures(problem: Problem, run: Run, out: OutputDir) -> list[str]:
+def save_figures(problem: Problem, run: Run, out: FileSink) -> list[str]:
     """Write :data:`FIGURES` for a problem and its run into the output directory ``out``."""
     figures = {
         "workspace.png": plot_workspace(problem, run),
@@ -372,7 +382,7 @@ def save_figures(problem: Problem, run: Run, out: OutputDir) -> list[str]:
     return list(figures)
 
 
-def save_reachability(problem: Problem, partition: Any, planning: Any, out: OutputDir) -> list[str]:
+def save_reachability(problem: Problem, partition: Any, planning: Any, out: FileSink) -> list[str]:
     """Write ``reachability.png`` (:func:`plot_reachability`) into ``out``."""
     out.write_with("reachability.png", _png(plot_reachability(problem, partition, planning)))
     return ["reachability.png"]
