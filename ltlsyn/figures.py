@@ -49,6 +49,8 @@ __all__ = [
     "projected_outline",
     "FIGURES",
     "FileSink",
+    "PAPER_STYLE",
+    "paper_style",
 ]
 
 
@@ -62,6 +64,43 @@ class FileSink(Protocol):
 FIGURES = ("workspace.png", "events.png", "errors.png")
 
 _REF, _ET, _TUBE = "#1f5fbf", "#d62728", "#2ca02c"
+
+
+#: Settings that make the figures look like a paper's (serif text, sizes for a
+#: one-column figure, thin lines, vector-friendly output); see :func:`paper_style`.
+PAPER_STYLE: dict[str, Any] = {
+    "font.family": "serif",
+    "font.serif": ["DejaVu Serif", "Times New Roman", "Times"],
+    "mathtext.fontset": "dejavuserif",
+    "font.size": 8.0,
+    "axes.titlesize": 8.0,
+    "axes.labelsize": 8.0,
+    "legend.fontsize": 7.0,
+    "xtick.labelsize": 7.0,
+    "ytick.labelsize": 7.0,
+    "lines.linewidth": 0.9,
+    "axes.linewidth": 0.6,
+    "savefig.dpi": 300,
+    "pdf.fonttype": 42,  # TrueType in PDFs: editable text, accepted by publishers
+    "ps.fonttype": 42,
+}
+
+
+def paper_style() -> Any:
+    """A context in which new figures take :data:`PAPER_STYLE` (``matplotlib.rc_context``).
+
+    Examples
+    --------
+    >>> import ltlsyn
+    >>> problem = ltlsyn.load_problem("models/paper_example2.toml")
+    >>> with paper_style():
+    ...     fig = plot_workspace(problem)
+    >>> fig.axes[0].xaxis.label.get_fontsize(), fig.axes[0].xaxis.label.get_family()
+    (8.0, ['serif'])
+    """
+    import matplotlib
+
+    return matplotlib.rc_context(PAPER_STYLE)
 
 
 def _legs(times: np.ndarray) -> list[slice]:
