@@ -100,7 +100,8 @@ def paper_style() -> Any:
     """
     import matplotlib
 
-    return matplotlib.rc_context(PAPER_STYLE)
+    style: Any = PAPER_STYLE  # (matplotlib types its keys as literals)
+    return matplotlib.rc_context(style)
 
 
 def _legs(times: np.ndarray) -> list[slice]:

@@ -15,7 +15,7 @@ Examples
 >>> TriggerSpec().kind == "delta", TriggerSpec(kind="kappa").kind is TriggerKind.KAPPA
 (True, True)
 >>> PLAN_COSTS
-('distance', 'steps')
+('distance', 'steps', 'samples')
 """
 
 from __future__ import annotations
@@ -104,10 +104,16 @@ class SearchMode(enum.StrEnum):
 
 
 class PlanCost(enum.StrEnum):
-    """What a plan's transitions cost (:func:`ltlsyn.planning.transition_costs`)."""
+    """What a plan's transitions cost (:func:`ltlsyn.planning.transition_costs`).
+
+    ``SAMPLES``: each transition's predicted samples
+    (:func:`ltlsyn.execution.sample_cost.predicted_samples`), computed by the
+    pipeline from the dynamics, ε and the route laws' contraction.
+    """
 
     DISTANCE = "distance"
     STEPS = "steps"
+    SAMPLES = "samples"
 
 
 class LawKind(enum.StrEnum):

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from abstraction.certify.fts import fts_to_dot
+from ltlsyn.exceptions import LtlsynError
 from ltlsyn.execution.apriori import a_priori_events
 from ltlsyn.execution.runs import Run
 from ltlsyn.io.controller_file import controller_json, why_no_bundle
@@ -174,6 +175,7 @@ def build_report(solution: Solution) -> dict[str, Any]:
             ),
             "a_priori_period": _num(h) if h is not None else None,
             "a_priori_events": a_priori_events(run.legs, h) if h is not None else None,
+            "predicted_samples": _predicted(solution),
         }
         if solution.segments is not None:
             out["laws"] = _laws(solution)
@@ -280,6 +282,38 @@ def run_csv(run: Run) -> str:
         row = [repr(t), *map(repr, xe), *map(repr, xr), str(event)]
         buf.write(",".join(row) + "\n")
     return buf.getvalue()
+
+
+def _predicted(solution: Solution) -> dict[str, Any] | None:
+    """The plan's predicted samples (``cost = "samples"``'s model) against the run's."""
+    from ltlsyn.execution.sample_cost import predicted_samples
+
+    p, planning, run, a = solution.problem, solution.planning, solution.run, solution.abstraction
+    if planning is None or planning.plan is None or run is None or a is None:
+        return None
+    if solution.segments is None:
+        return None
+    plan = planning.plan
+    steps = [*plan.prefix, *(list(plan.cycle) * p.simulation.laps)]
+    try:
+        per_step = predicted_samples(
+            a.fts,
+            p.dyn,
+            eps=p.eps,
+            contraction=p.planner.route_contraction,
+            transitions=[s.transition for s in steps],
+        )
+    except LtlsynError:
+        return None
+    switches = len(run.legs) - 1
+    triggered = float(per_step.sum())
+    return {
+        "triggered": _num(triggered),
+        "switches": switches,
+        "total": _num(triggered + switches),
+        "simulated": run.n_events,
+        "model": "the δ-trigger's inter-event bound with each cell's own rates (sample_cost)",
+    }
 
 
 def write_outputs(

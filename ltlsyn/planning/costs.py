@@ -56,6 +56,12 @@ def transition_costs(
             values = np.sqrt(np.einsum("ij,ij->i", delta, delta))
         elif cost == PlanCost.STEPS:
             values = np.ones(fts.n_transitions)
+        elif cost == PlanCost.SAMPLES:
+            raise ProductError(
+                "cost='samples' depends on the dynamics and ε, which the FTS does not know: "
+                "let ltlsyn.solve (or plan_problem) compute it, or pass "
+                "ltlsyn.execution.sample_cost.predicted_samples(fts, dyn, eps=…, contraction=…)"
+            )
         else:
             raise ProductError(
                 f"cost={cost!r} is not a cost model; use 'distance', 'steps' or one number "

@@ -129,8 +129,11 @@ def initial_cell(problem: Problem, fts: FTS) -> int:
         raise problem.error("initial.state", str(exc)) from None
 
 
-def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton) -> Planning:
+def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton, *, cost: Any = None) -> Planning:
     """Product, lasso and plan for ``problem`` on its FTS and automaton.
+
+    ``cost`` (one number per FTS transition) overrides ``[planner] cost``; the
+    pipeline passes the predicted samples for ``cost = "samples"``.
 
     Raises
     ------
@@ -162,7 +165,7 @@ def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton) -> Planning:
     # build is faster than the on-the-fly exploration that stops at the first lasso
     # (python -m benchmarks.product, rows fast_early_stop), and it is what DOT shows
     prod = build_product(fts, aut, cell0)
-    found = find_lasso(prod, mode=mode, cost=problem.planner.cost)
+    found = find_lasso(prod, mode=mode, cost=problem.planner.cost if cost is None else cost)
     if isinstance(found, Unrealizable):
         return Planning(
             cell0=cell0, product=prod, lasso=None, plan=None, unrealizable=found, mode=mode
