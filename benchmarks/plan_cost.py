@@ -5,7 +5,7 @@
 
 For each model and each cost, in one process: the plan (prefix and cycle steps, its
 cost), the planning time, the predicted samples of the run
-(:func:`ltlsyn.execution.sample_cost.predicted_samples` over the executed steps, plus
+(:func:`ltlsyn.planning.sample_cost.predicted_samples` over the executed steps, plus
 one switch sample per executed segment after the first) and the samples the run
 sent with the model's trigger, with its status and tube error.  Writes
 ``benchmarks/results/plan_cost.json``.

@@ -107,8 +107,8 @@ class PlanCost(enum.StrEnum):
     """What a plan's transitions cost (:func:`ltlsyn.planning.transition_costs`).
 
     ``SAMPLES``: each transition's predicted samples
-    (:func:`ltlsyn.execution.sample_cost.predicted_samples`), computed by the
-    pipeline from the dynamics, ε and the route laws' contraction.
+    (:func:`ltlsyn.planning.sample_cost.predicted_samples`), computed by the
+    planning stage from the dynamics, ε and the route laws' contraction.
     """
 
     DISTANCE = "distance"

@@ -54,7 +54,6 @@ from ltlsyn.execution.apriori import a_priori_period, segment_sampling
 from ltlsyn.execution.baseline import periodic_baseline
 from ltlsyn.execution.routes import simulate_route
 from ltlsyn.execution.runs import Run
-from ltlsyn.execution.sample_cost import predicted_samples
 from ltlsyn.execution.settings import SimulationOptions
 from ltlsyn.execution.simulation import simulate, simulate_plan
 from ltlsyn.execution.trigger_design import TriggerDesign
@@ -62,7 +61,7 @@ from ltlsyn.execution.triggers import PeriodicTrigger, Trigger
 from ltlsyn.logic.automaton import BuchiAutomaton
 from ltlsyn.logic.continuation import Continuation
 from ltlsyn.logic.spot.translation import translate
-from ltlsyn.options import LawKind, PlanCost, TriggerKind, TriggerSpec
+from ltlsyn.options import LawKind, TriggerKind, TriggerSpec
 from ltlsyn.planning.cutting import cut_plan
 from ltlsyn.planning.plans import Plan
 from ltlsyn.planning.segments import SegmentedPlan
@@ -269,18 +268,6 @@ def execute(
     )
 
 
-def _plan_cost(problem: Problem, abstraction: Abstraction) -> Any:
-    """The cost array the lasso search charges, for ``[planner] cost = "samples"``."""
-    if problem.planner.cost is not PlanCost.SAMPLES:
-        return None
-    return predicted_samples(
-        abstraction.fts,
-        problem.dyn,
-        eps=problem.eps,
-        contraction=problem.planner.route_contraction,
-    )
-
-
 def _check_time(problem: Problem, start: float, stage: str) -> None:
     limit = problem.limits.time_limit
     if limit is not None and time.perf_counter() - start > limit:
@@ -329,12 +316,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
         from ltlsyn.planning.stage import plan_problem
 
         abstraction = stage("abstraction", lambda: abstract(problem))
-        planning = stage(
-            "planning",
-            lambda: plan_problem(
-                problem, abstraction.fts, aut, cost=_plan_cost(problem, abstraction)
-            ),
-        )
+        planning = stage("planning", lambda: plan_problem(problem, abstraction.fts, aut))
         if planning.plan is None:
             timings["total"] = time.perf_counter() - start
             return Solution(

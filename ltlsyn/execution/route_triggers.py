@@ -26,6 +26,7 @@ from ltlsyn.execution.trigger_design import TriggerDesign, kappa_trigger, state_
 from ltlsyn.execution.triggers import DeltaTrigger, EventFunction, PeriodicTrigger, Trigger
 from ltlsyn.execution.tube import StateCoordinates, TubeCoordinates
 from ltlsyn.options import TriggerKind
+from ltlsyn.planning.segments import SAFETY
 
 _STATE = StateCoordinates()
 
@@ -38,11 +39,6 @@ __all__ = [
     "route_trigger",
     "delta_norm",
 ]
-
-#: Triggers keep the error bound below ``(1 − SAFETY) ε``.
-
-
-SAFETY = 1e-3
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -286,7 +286,7 @@ def run_csv(run: Run) -> str:
 
 def _predicted(solution: Solution) -> dict[str, Any] | None:
     """The plan's predicted samples (``cost = "samples"``'s model) against the run's."""
-    from ltlsyn.execution.sample_cost import predicted_samples
+    from ltlsyn.planning.sample_cost import predicted_samples
 
     p, planning, run, a = solution.problem, solution.planning, solution.run, solution.abstraction
     if planning is None or planning.plan is None or run is None or a is None:

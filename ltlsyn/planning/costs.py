@@ -59,8 +59,8 @@ def transition_costs(
         elif cost == PlanCost.SAMPLES:
             raise ProductError(
                 "cost='samples' depends on the dynamics and ε, which the FTS does not know: "
-                "let ltlsyn.solve (or plan_problem) compute it, or pass "
-                "ltlsyn.execution.sample_cost.predicted_samples(fts, dyn, eps=…, contraction=…)"
+                "let ltlsyn.plan_problem (or ltlsyn.solve) compute it, or pass "
+                "ltlsyn.planning.sample_cost.predicted_samples(fts, dyn, eps=…, contraction=…)"
             )
         else:
             raise ProductError(

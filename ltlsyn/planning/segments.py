@@ -36,10 +36,14 @@ __all__ = [
     "ENTRY_CELLS",
     "MAX_AMPLIFICATION",
     "EXPANSION_TOLERANCE",
+    "SAFETY",
 ]
 
 #: Log-norm bounds up to this above the cap count as met (LP round-off).
 EXPANSION_TOLERANCE = 1e-6
+
+#: Triggers keep the error bound below ``(1 − SAFETY) ε`` (``ε'``).
+SAFETY = 1e-3
 
 #: A segment ends before the cell where its law's amplification of the tube error
 #: (``exp(Σ M⁺ T)`` from its start) would exceed this.

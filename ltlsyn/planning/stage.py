@@ -17,10 +17,12 @@ from abstraction.certify.fts import FTS
 from abstraction.exceptions import GeometryError
 from ltlsyn.exceptions import ResourceLimitError
 from ltlsyn.logic.automaton import BuchiAutomaton
+from ltlsyn.options import PlanCost
 from ltlsyn.planning.construction import build_product
 from ltlsyn.planning.lasso import Lasso, find_lasso
 from ltlsyn.planning.plans import Plan, plan_from_lasso
 from ltlsyn.planning.product import Product
+from ltlsyn.planning.sample_cost import predicted_samples
 from ltlsyn.planning.unrealizable import Unrealizable
 from ltlsyn.problem import Problem
 
@@ -132,8 +134,9 @@ def initial_cell(problem: Problem, fts: FTS) -> int:
 def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton, *, cost: Any = None) -> Planning:
     """Product, lasso and plan for ``problem`` on its FTS and automaton.
 
-    ``cost`` (one number per FTS transition) overrides ``[planner] cost``; the
-    pipeline passes the predicted samples for ``cost = "samples"``.
+    ``cost`` (one number per FTS transition) overrides ``[planner] cost``; for
+    ``cost = "samples"`` each transition's predicted samples are computed here
+    (:func:`~ltlsyn.planning.sample_cost.predicted_samples`).
 
     Raises
     ------
@@ -165,6 +168,10 @@ def plan_problem(problem: Problem, fts: FTS, aut: BuchiAutomaton, *, cost: Any =
     # build is faster than the on-the-fly exploration that stops at the first lasso
     # (python -m benchmarks.product, rows fast_early_stop), and it is what DOT shows
     prod = build_product(fts, aut, cell0)
+    if cost is None and problem.planner.cost is PlanCost.SAMPLES:
+        cost = predicted_samples(
+            fts, problem.dyn, eps=problem.eps, contraction=problem.planner.route_contraction
+        )
     found = find_lasso(prod, mode=mode, cost=problem.planner.cost if cost is None else cost)
     if isinstance(found, Unrealizable):
         return Planning(

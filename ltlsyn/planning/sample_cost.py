@@ -39,7 +39,7 @@ from abstraction.certify.fts import FTS
 from abstraction.certify.route_growth import flow_dynamics
 from abstraction.dynamics.systems import Dynamics, Unicycle
 from ltlsyn.exceptions import PlanError
-from ltlsyn.execution.route_triggers import SAFETY
+from ltlsyn.planning.segments import SAFETY
 
 __all__ = ["predicted_samples"]
 

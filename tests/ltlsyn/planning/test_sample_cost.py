@@ -10,10 +10,10 @@ import pytest
 import ltlsyn
 from abstraction.dynamics.systems import single_integrator
 from ltlsyn.exceptions import ProductError
-from ltlsyn.execution.route_triggers import SAFETY
-from ltlsyn.execution.sample_cost import predicted_samples
 from ltlsyn.options import PlanCost
 from ltlsyn.planning.costs import transition_costs
+from ltlsyn.planning.sample_cost import predicted_samples
+from ltlsyn.planning.segments import SAFETY
 
 
 @pytest.fixture(scope="module")
