@@ -336,7 +336,6 @@ def write_outputs(
     import time
 
     from ltlsyn.exceptions import ResourceLimitError
-    from ltlsyn.figures import save_figures, save_reachability
 
     written = []
     written.append(out.write_text("buchi.hoa", solution.aut.hoa).name)
@@ -355,11 +354,16 @@ def write_outputs(
     draw: Callable[[], list[str]] | None = None
     if solution.run is not None:
         written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)
+    if figures and solution.run is not None:  # (matplotlib is imported only to draw)
+        from ltlsyn.figures import save_figures
+
         draw = functools.partial(save_figures, solution.problem, solution.run, out)
-    elif solution.status is Status.UNREALIZABLE and solution.abstraction is not None:
+    elif figures and solution.status is Status.UNREALIZABLE and solution.abstraction is not None:
+        from ltlsyn.figures import save_reachability
+
         part, planning = solution.abstraction.partition, solution.planning
         draw = functools.partial(save_reachability, solution.problem, part, planning, out)
-    if draw is not None and figures:
+    if draw is not None:
         start = time.perf_counter()
         try:
             written.extend(draw())
@@ -368,7 +372,7 @@ def write_outputs(
         except Exception as exc:  # an optional stage: it never loses the run
             skipped["figures"] = f"drawing failed: {type(exc).__name__}: {exc}"
         seconds = time.perf_counter() - start
-    elif draw is not None and figures_skipped:
+    elif figures_skipped and (solution.run is not None or solution.status is Status.UNREALIZABLE):
         skipped["figures"] = figures_skipped
     data = build_report(solution)
     data["skipped"].update(skipped)

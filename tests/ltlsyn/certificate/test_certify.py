@@ -157,7 +157,9 @@ def _own_log_norms(data):
         ),
         (lambda d: d["segments"][0]["handover"]["entry"].append(38), CheckKind.ROUTE, "hand-over"),
         (
-            lambda d: d["segments"][3]["handover"].update(after_stay=True),
+            lambda d: next(
+                s["handover"] for s in d["segments"] if not s["handover"]["after_stay"]
+            ).update(after_stay=True),
             CheckKind.ROUTE,
             "hand-over",
         ),

@@ -223,3 +223,19 @@ def test_an_unrealizable_solve_explains_itself_and_draws_where_the_search_went(t
     # the wall splits the floor: nothing right of it is reached
     centres = np.asarray(fts.centres)
     assert centres[list(reach), 0].max() < 3.0 < centres[:, 0].max()
+
+
+def test_a_solve_without_figures_never_imports_matplotlib(tmp_path):
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from ltlsyn.cli import main; "
+        f"rc = main(['solve', {str(MODELS / 'reach_avoid_affine.toml')!r}, '--out', "
+        f"{str(tmp_path / 'out')!r}, '--no-figures', '--no-baseline', '--quiet']); "
+        "print(rc, 'matplotlib' in sys.modules)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
+    )
+    assert done.stdout.split() == ["0", "False"], done.stderr
