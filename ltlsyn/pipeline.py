@@ -51,7 +51,7 @@ from ltlsyn.exceptions import (
     TriggerError,
 )
 from ltlsyn.execution.apriori import a_priori_period, segment_sampling
-from ltlsyn.execution.baseline import periodic_baseline
+from ltlsyn.execution.baseline import periodic_baseline, tube_limit
 from ltlsyn.execution.routes import simulate_route
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.settings import SimulationOptions
@@ -390,7 +390,7 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
             skipped["periodic_baseline"] = f"the time limit of {limit:g} s was reached before it"
         else:
             # a periodic run stops once it breaks the tube it must keep
-            full = dataclasses.replace(_options(problem), tube_limit=max(run.tube_error, 1e-300))
+            full = dataclasses.replace(_options(problem), tube_limit=tube_limit(run))
             loose = _screening_options(full)
 
             try:

@@ -15,7 +15,7 @@ from ltlsyn.exceptions import SimulationError, TriggerError, TubeLimitError
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.triggers import PeriodicTrigger
 
-__all__ = ["PeriodicBaseline", "periodic_baseline"]
+__all__ = ["PeriodicBaseline", "periodic_baseline", "tube_limit"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -118,7 +118,8 @@ def periodic_baseline(
     """
     if not rel_tol > 0.0:
         raise TriggerError("periodic_baseline: rel_tol must be > 0")
-    target = run.tube_error
+    goal = run.tube_error
+    target = tube_limit(run)  # what a periodic run must keep (the run's, up to round-off)
     counts = {"full": 0, "screen": 0}
     duration = max(run.duration, 1e-12)
 
@@ -144,6 +145,18 @@ def periodic_baseline(
         budget=max_evaluations,
     )
     confirmed = screen is None
+    if screen is not None and not _clear(found.tube_error, e_hi, target):
+        # one more screened run at the bracket's far end (still within rel_tol of the
+        # other side) may make the ambiguous side clear, which costs far less than
+        # confirming both sides at full tolerance
+        if found.tube_error > target * (1.0 - SCREEN_CONFIDENCE) and math.isfinite(hi):
+            trial, err = attempt(hi / (1.0 + rel_tol), screen, "screen")
+            if trial is not None and err <= target * (1.0 - SCREEN_CONFIDENCE):
+                lo, found = hi / (1.0 + rel_tol), trial
+        elif e_hi < target * (1.0 + SCREEN_CONFIDENCE):
+            trial, err = attempt(lo * (1.0 + rel_tol), screen, "screen")
+            if err >= target * (1.0 + SCREEN_CONFIDENCE):
+                hi, e_hi = lo * (1.0 + rel_tol), err
     if screen is not None and not _clear(found.tube_error, e_hi, target):
         found = None
         for _ in range(4):
@@ -178,12 +191,27 @@ def periodic_baseline(
         failing_period=hi,
         events=found.n_events,
         tube_error=found.tube_error,
-        target=target,
+        target=goal,
         ratio=ratio,
         evaluations=counts["full"],
         screening=counts["screen"],
         confirmed=confirmed,
     )
+
+
+def tube_limit(run: Run) -> float:
+    """The tube error a periodic run must keep to match ``run``: its own, up to round-off.
+
+    ``tube_error · (1 + 10⁻⁹) + 10⁻¹² ε``: a run whose error is round-off (a law whose
+    held input never errs) is matched by periodic runs with round-off errors too.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> tube_limit(SimpleNamespace(tube_error=0.0, eps=0.1))
+    1e-13
+    """
+    return float(run.tube_error) * (1.0 + 1e-9) + 1e-12 * float(run.eps or 0.0)
 
 
 #: The screen's verdict on a period stands, unrerun, when its tube error is this far
@@ -200,24 +228,28 @@ def _clear(e_pass: float, e_fail: float, target: float) -> bool:
     return e_pass <= target - margin and e_fail >= target + margin
 
 
-def _jump(period: float, err: float, target: float, rel_tol: float) -> float:
+def _jump(period: float, err: float, target: float, rel_tol: float, streak: int = 0) -> float:
     """The next period to try from one on the wrong side of the boundary.
 
     Periodic sampling's tube error grows about like ``p^k`` with ``k ≥ 1`` (the
     held input errs linearly in the time since the sample), so ``p · target / e(p)``
     lies across the boundary from ``p``: one step brackets it when that holds.  The
-    step is at least a factor ``1 + rel_tol`` and at most 4; a failed run (``e =
-    inf``) halves the period.
+    step is at most a factor 4, and at least ``(1 + rel_tol)^(2^streak)`` after
+    ``streak`` tries that stayed on the same side: ``1 + rel_tol`` at first, then
+    gently more (an error that hardly depends on the period, e.g. a law whose held
+    input never errs, would otherwise creep); a failed run (``e = inf``) halves the
+    period.
     """
     if not math.isfinite(err):
         return 0.5 * period
     if err <= 0.0:
         return 4.0 * period
+    least = min((1.0 + rel_tol) ** (2.0**streak), 4.0)
     factor = target / err
     if factor >= 1.0:
-        factor = min(max(factor, 1.0 + rel_tol), 4.0)
+        factor = min(max(factor, least), 4.0)
     else:
-        factor = max(min(factor, 1.0 / (1.0 + rel_tol)), 0.25)
+        factor = max(min(factor, 1.0 / least), 0.25)
     return factor * period
 
 
@@ -244,7 +276,7 @@ def _boundary(
         good, e_lo = trial, err
         hi = math.inf
         while hi == math.inf and lo < duration:
-            cand = min(_jump(lo, err, target, rel_tol), duration)
+            cand = min(_jump(lo, err, target, rel_tol, evaluations - 1), duration)
             trial, err = attempt(cand)
             evaluations += 1
             if err <= target:
@@ -255,7 +287,7 @@ def _boundary(
         e_hi = err
         steps = 0
         while good is None:
-            lo = _jump(lo, err, target, rel_tol)
+            lo = _jump(lo, err, target, rel_tol, steps)
             steps += 1
             if steps > 40 or lo < start * 2.0**-20:
                 raise SimulationError(
