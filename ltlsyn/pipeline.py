@@ -51,7 +51,7 @@ from ltlsyn.exceptions import (
     TriggerError,
 )
 from ltlsyn.execution.apriori import a_priori_period, segment_sampling
-from ltlsyn.execution.baseline import periodic_baseline, tube_limit
+from ltlsyn.execution.baseline import SCREEN_CONFIDENCE, periodic_baseline, tube_limit
 from ltlsyn.execution.routes import simulate_route
 from ltlsyn.execution.runs import Run
 from ltlsyn.execution.settings import SimulationOptions
@@ -397,7 +397,10 @@ def solve(problem: Problem, *, progress: Progress = _quiet, baseline: bool = Tru
                 base = stage(
                     "periodic_baseline",
                     lambda: periodic_baseline(
-                        run, lambda trig: rerun(trig, full), screen=lambda trig: rerun(trig, loose)
+                        run,
+                        lambda trig: rerun(trig, full),
+                        screen=lambda trig: rerun(trig, loose),
+                        confidence=SCREEN_CONFIDENCE,
                     ),
                     optional=True,
                 )

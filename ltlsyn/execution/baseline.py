@@ -63,6 +63,7 @@ def periodic_baseline(
     rerun: Callable[[Any], Run],
     *,
     screen: Callable[[Any], Run] | None = None,
+    confidence: float | None = None,
     rel_tol: float = 0.02,
     max_evaluations: int = 24,
 ) -> PeriodicBaseline:
@@ -89,11 +90,13 @@ def periodic_baseline(
     that path, not necessarily the largest passing period.
 
     ``screen``, when given, is a cheaper simulation of the same problem (a looser
-    solver tolerance): the bracket is found and narrowed with it.  When its tube
-    errors on both sides of the boundary are at least :data:`SCREEN_CONFIDENCE`
-    (relative) clear of the target, its verdicts stand and the screened run is
-    reported (``confirmed`` is False).  Otherwise the answer is simulated by
-    ``rerun``: if that run does not keep the tube, the period steps down by factors
+    solver tolerance): the bracket is found and narrowed with it.  With a
+    ``confidence`` (the relative margin by which a screened tube error must clear
+    the target for its verdict to stand, measured for that screen: the pipeline's
+    1e-5 screen has :data:`SCREEN_CONFIDENCE`), when both sides of the boundary are
+    that clear (after at most one more screened run at the bracket's far end), the
+    screened run is reported (``confirmed`` is False).  Otherwise the answer is
+    simulated by ``rerun``: if that run does not keep the tube, the period steps down by factors
     ``1 + rel_tol`` (``rerun`` each time) until one does, and ``(1 + rel_tol)`` times
     the answer is simulated by ``rerun`` too: if it keeps the tube after all, the
     period steps up (at most 4 times each way; then the search is redone with
@@ -145,19 +148,24 @@ def periodic_baseline(
         budget=max_evaluations,
     )
     confirmed = screen is None
-    if screen is not None and not _clear(found.tube_error, e_hi, target):
+    margin = confidence if confidence is not None else math.inf
+    if (
+        screen is not None
+        and confidence is not None
+        and not _clear(found.tube_error, e_hi, target, margin)
+    ):
         # one more screened run at the bracket's far end (still within rel_tol of the
         # other side) may make the ambiguous side clear, which costs far less than
         # confirming both sides at full tolerance
-        if found.tube_error > target * (1.0 - SCREEN_CONFIDENCE) and math.isfinite(hi):
+        if found.tube_error > target * (1.0 - margin) and math.isfinite(hi):
             trial, err = attempt(hi / (1.0 + rel_tol), screen, "screen")
-            if trial is not None and err <= target * (1.0 - SCREEN_CONFIDENCE):
+            if trial is not None and err <= target * (1.0 - margin):
                 lo, found = hi / (1.0 + rel_tol), trial
-        elif e_hi < target * (1.0 + SCREEN_CONFIDENCE):
+        elif e_hi < target * (1.0 + margin):
             trial, err = attempt(lo * (1.0 + rel_tol), screen, "screen")
-            if err >= target * (1.0 + SCREEN_CONFIDENCE):
+            if err >= target * (1.0 + margin):
                 hi, e_hi = lo * (1.0 + rel_tol), err
-    if screen is not None and not _clear(found.tube_error, e_hi, target):
+    if screen is not None and not _clear(found.tube_error, e_hi, target, margin):
         found = None
         for _ in range(4):
             trial, err = attempt(lo, rerun, "full")
@@ -214,18 +222,18 @@ def tube_limit(run: Run) -> float:
     return float(run.tube_error) * (1.0 + 1e-9) + 1e-12 * float(run.eps or 0.0)
 
 
-#: The screen's verdict on a period stands, unrerun, when its tube error is this far
-#: (relative to the target) on its side of the target: more than five times the
+#: With the pipeline's screen (``rtol = 1e-5``), a screened verdict on a period
+#: stands, unrerun, when its tube error is this far (relative to the target) on its
+#: side of the target: more than five times the
 #: largest change of the tube error between the screening and the full tolerance
 #: measured near the target on the shipped models, 9.4e-4 (``python -m
 #: benchmarks.baseline``; docs/route_laws.md §8).
 SCREEN_CONFIDENCE = 5e-3
 
 
-def _clear(e_pass: float, e_fail: float, target: float) -> bool:
-    """Whether both sides of the screened boundary are clear of the target."""
-    margin = SCREEN_CONFIDENCE * target
-    return e_pass <= target - margin and e_fail >= target + margin
+def _clear(e_pass: float, e_fail: float, target: float, margin: float) -> bool:
+    """Whether both sides of the screened boundary are ``margin`` (relative) clear."""
+    return e_pass <= target * (1.0 - margin) and e_fail >= target * (1.0 + margin)
 
 
 def _jump(period: float, err: float, target: float, rel_tol: float, streak: int = 0) -> float:

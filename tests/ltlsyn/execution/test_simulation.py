@@ -331,9 +331,17 @@ def test_periodic_baseline_screened_boundary_holds_at_full_tolerance(
         opts = SimulationOptions(rtol=rtol, atol=rtol * 1e-2)
         return simulate(dyn, law, x0, trigger=trigger, horizon=HORIZON, options=opts)
 
+    # the confidence margin was measured for 1e-5 screens; a 1e-2 screen gets none
+    confidence = SCREEN_CONFIDENCE if screen_rtol == 1e-5 else None
     base = periodic_baseline(
-        example1_unit_run, rerun, screen=lambda trig: rerun(trig, screen_rtol), rel_tol=1e-2
+        example1_unit_run,
+        rerun,
+        screen=lambda trig: rerun(trig, screen_rtol),
+        confidence=confidence,
+        rel_tol=1e-2,
     )
+    if confidence is None:
+        assert base.confirmed
     check = rerun(PeriodicTrigger(period=base.period))
     above = rerun(PeriodicTrigger(period=base.failing_period))
     assert check.tube_error <= target < above.tube_error
