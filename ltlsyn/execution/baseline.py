@@ -226,7 +226,7 @@ def tube_limit(run: Run) -> float:
 #: stands, unrerun, when its tube error is this far (relative to the target) on its
 #: side of the target: more than five times the
 #: largest change of the tube error between the screening and the full tolerance
-#: measured near the target on the shipped models, 9.4e-4 (``python -m
+#: measured near the target on the shipped models, 9.3e-4 (``python -m
 #: benchmarks.baseline``; docs/route_laws.md §8).
 SCREEN_CONFIDENCE = 5e-3
 
