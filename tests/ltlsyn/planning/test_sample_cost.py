@@ -71,26 +71,23 @@ def test_the_samples_plan_is_optimal_for_its_cost_and_reported(affine):
     problem, fts = affine
     planner = dataclasses.replace(problem.planner, cost=PlanCost.SAMPLES)
     sol = ltlsyn.solve(dataclasses.replace(problem, planner=planner), baseline=False)
+
+    def price(plan):
+        steps = [*plan.prefix, *plan.cycle]
+        return predicted_samples(
+            fts,
+            problem.dyn,
+            eps=problem.eps,
+            contraction=planner.route_contraction,
+            transitions=[s.transition for s in steps],
+        ).sum()
+
     plan = sol.planning.plan
-    steps = [*plan.prefix, *plan.cycle]
-    prices = predicted_samples(
-        fts,
-        problem.dyn,
-        eps=problem.eps,
-        contraction=planner.route_contraction,
-        transitions=[s.transition for s in steps],
-    )
-    assert plan.cost == pytest.approx(float(prices.sum()), rel=1e-9)
-    other = ltlsyn.solve(problem, baseline=False).planning.plan
-    steps = [*other.prefix, *other.cycle]
-    theirs = predicted_samples(
-        fts,
-        problem.dyn,
-        eps=problem.eps,
-        contraction=planner.route_contraction,
-        transitions=[s.transition for s in steps],
-    )
-    assert plan.cost <= float(theirs.sum()) + 1e-9
+    assert plan.cost == pytest.approx(float(price(plan)), rel=1e-9)
+    distance = dataclasses.replace(problem.planner, cost=PlanCost.DISTANCE)
+    shortest = ltlsyn.solve(dataclasses.replace(problem, planner=distance), baseline=False)
+    assert shortest.planning.plan.prefix != plan.prefix  # the two costs choose differently
+    assert plan.cost <= float(price(shortest.planning.plan)) + 1e-9
     predicted = build_report(sol)["simulation"]["predicted_samples"]
     assert predicted["simulated"] == sol.run.n_events
     assert predicted["switches"] == len(sol.run.legs) - 1
