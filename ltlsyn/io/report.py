@@ -316,6 +316,22 @@ def _predicted(solution: Solution) -> dict[str, Any] | None:
     }
 
 
+def _draw_run(solution: Solution, out: OutputDir) -> list[str]:
+    from ltlsyn.figures import save_figures  # matplotlib is imported only to draw
+
+    assert solution.run is not None
+    return save_figures(solution.problem, solution.run, out)
+
+
+def _draw_reachability(solution: Solution, out: OutputDir) -> list[str]:
+    from ltlsyn.figures import save_reachability
+
+    assert solution.abstraction is not None
+    return save_reachability(
+        solution.problem, solution.abstraction.partition, solution.planning, out
+    )
+
+
 def write_outputs(
     solution: Solution,
     out: OutputDir,
@@ -354,15 +370,10 @@ def write_outputs(
     draw: Callable[[], list[str]] | None = None
     if solution.run is not None:
         written.append(out.write_text("trajectory.csv", trajectory_csv(solution)).name)
-    if figures and solution.run is not None:  # (matplotlib is imported only to draw)
-        from ltlsyn.figures import save_figures
-
-        draw = functools.partial(save_figures, solution.problem, solution.run, out)
+    if figures and solution.run is not None:
+        draw = functools.partial(_draw_run, solution, out)
     elif figures and solution.status is Status.UNREALIZABLE and solution.abstraction is not None:
-        from ltlsyn.figures import save_reachability
-
-        part, planning = solution.abstraction.partition, solution.planning
-        draw = functools.partial(save_reachability, solution.problem, part, planning, out)
+        draw = functools.partial(_draw_reachability, solution, out)
     if draw is not None:
         start = time.perf_counter()
         try:
