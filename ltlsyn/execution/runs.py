@@ -87,9 +87,14 @@ class DenseTrajectory:
         starts = np.array([seg[0] for seg in self.segments])
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
         out = np.empty((t.size, 2 * self.n))
-        for i in np.unique(idx).tolist():
-            sel = idx == i
-            t0, t1, sol = self.segments[i]
+        # group the query times by segment in one (stable) sort: linear in the queries
+        # for sorted times, instead of one mask over all queries per segment
+        order = np.argsort(idx, kind="stable")
+        cuts = np.flatnonzero(np.diff(idx[order])) + 1
+        for sel in np.split(order, cuts):
+            if sel.size == 0:
+                continue
+            t0, t1, sol = self.segments[int(idx[sel[0]])]
             values = np.asarray(sol(np.clip(t[sel], t0, t1)))
             out[sel] = values.reshape(values.shape[0], -1)[: 2 * self.n].T
         return out
