@@ -15,6 +15,7 @@ error; ``--debug`` shows the traceback); see :mod:`ltlsyn.cli.commands` for
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn, TextIO
@@ -191,6 +192,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The exit status when the reader of the output closed it, as a shell reports a
+#: process that SIGPIPE ended (128 + 13).
+EXIT_BROKEN_PIPE = 141
+
+
+def _silence_stdout() -> None:
+    """Point standard output at the null device, so the exit's flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real file behind sys.stdout
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``ltlsyn`` command line; returns the exit status.
 
@@ -216,6 +231,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return int(args.run(args))
+    except BrokenPipeError:  # the reader went away (``ltlsyn check M | head -2``): stop quietly
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except USER_ERRORS as exc:
         if args.debug:
             raise
