@@ -150,7 +150,9 @@ def main() -> None:
                 ):
                     figures.write_with(
                         f"{path.stem}_{kind}.png",
-                        lambda p, fig=fig: fig.savefig(p, format="png", dpi=110),
+                        lambda p, fig=fig: fig.savefig(
+                            p, format="png", dpi=110, bbox_inches="tight", pad_inches=0.05
+                        ),
                     )
     out = ROOT / "benchmarks" / "results" / "examples.json"
     out.parent.mkdir(parents=True, exist_ok=True)
