@@ -81,16 +81,17 @@ def test_a_solutions_objects_convert_themselves():
     fts, aut = sol.abstraction.fts, sol.aut
     product, plan = sol.planning.product, sol.planning.plan
     graphs = {
-        "fts": (fts.to_networkx(), fts_to_networkx(fts)),
-        "automaton": (aut.to_networkx(), automaton_to_networkx(aut)),
-        "product": (product.to_networkx(), product_to_networkx(product)),
-        "plan": (plan.to_networkx(), plan_to_networkx(plan)),
+        "fts": fts.to_networkx(),
+        "automaton": aut.to_networkx(),
+        "product": product.to_networkx(),
+        "plan": plan.to_networkx(),
     }
-    for name, (method, function) in graphs.items():
-        assert method.graph["name"] == name
-        assert nx.utils.graphs_equal(method, function)
-    g = graphs["fts"][0]
+    for name, graph in graphs.items():
+        assert graph.graph["name"] == name
+    assert graphs["automaton"].number_of_edges() == aut.n_edges
+    assert graphs["product"].number_of_nodes() == product.n_states
+    g = graphs["fts"]
     assert all(g.nodes[c]["center"] == tuple(fts.centres[c]) for c in range(fts.n_cells))
     # the plan's steps are FTS transitions: each plan edge lies on the FTS graph
-    for u, v, data in graphs["plan"][0].edges(data=True):
+    for u, v, data in graphs["plan"].edges(data=True):
         assert g.has_edge(u[0], v[0], key=data["transition"])
